@@ -1,0 +1,5 @@
+"""``python -m app`` is the same as the ``shadelab`` command."""
+
+from app.cli import main
+
+raise SystemExit(main())
