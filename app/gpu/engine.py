@@ -1,0 +1,52 @@
+"""GLEngine: one EGL context, one Renderer, offscreen targets; renders Frames headlessly."""
+
+from __future__ import annotations
+
+from app.frame import Frame
+from app.gpu.offscreen import OffscreenTarget, create_context, renderer_string
+from app.gpu.renderer import Renderer
+from app.prepared import PreparedScene
+from app.uniforms import FrameUniforms
+
+
+class GLEngine:
+    name = "gl"
+
+    def __init__(self, ctx=None):
+        self.ctx = ctx or create_context()
+        self.renderer = Renderer(self.ctx)
+        self._targets: dict[tuple, OffscreenTarget] = {}
+        self.renderer_string = renderer_string(self.ctx)
+
+    def target(self, size, samples: int = 0) -> OffscreenTarget:
+        key = (tuple(size), samples)
+        if key not in self._targets:
+            self._targets[key] = OffscreenTarget(self.ctx, size, samples)
+        return self._targets[key]
+
+    def draw(self, prepared: PreparedScene, uniforms: FrameUniforms, mode: str,
+             samples: int = 0, general: bool = False) -> OffscreenTarget:
+        """Draw into the offscreen target for this size (no readback): benchmarks use this."""
+        if self.renderer.prepared is not prepared:
+            self.renderer.set_scene(prepared)
+        target = self.target(uniforms.size, samples)
+        target.clear(prepared.scene.render.background)
+        self.renderer.draw(target.fbo, uniforms, mode, clear=False, general=general)
+        if samples:  # colour multisampled; ids and depth from the single-sample pass above
+            self.renderer.draw(target.msaa_fbo, uniforms, mode, clear=False, general=general)
+        return target
+
+    def render(self, prepared: PreparedScene, uniforms: FrameUniforms, mode: str,
+               samples: int = 0) -> Frame:
+        arrays = self.draw(prepared, uniforms, mode, samples).read()
+        error = self.ctx.error
+        if error != "GL_NO_ERROR":
+            raise RuntimeError(f"OpenGL error after rendering: {error}")
+        return Frame(mode=mode, engine=self.name,
+                     info={"renderer": self.renderer_string, "samples": samples}, **arrays)
+
+    def release(self) -> None:
+        for target in self._targets.values():
+            target.release()
+        self._targets.clear()
+        self.renderer.release()

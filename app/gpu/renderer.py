@@ -1,0 +1,140 @@
+"""The render core: draws a prepared scene into a framebuffer it is given. No window code.
+
+The viewer passes its window's framebuffer, capture an offscreen one. All three modes share
+the same vertex and index buffers (the provoking-vertex layout), so a mode switch is a
+program switch. GL state that moderngl records but does not apply (the depth function) and
+state that is write-only (the provoking vertex) is set explicitly on every draw.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import moderngl
+import numpy as np
+
+from app.gpu.shaders import ProgramCache
+from app.layout import ATTRIBUTES, PROVOKING, VERTEX_FORMAT, Layout
+from app.prepared import PreparedScene
+from app.scene import MAX_LIGHTS
+from app.shading import MODES
+from app.uniforms import FrameUniforms
+
+PROVOKING_CONVENTION = {"last": moderngl.LAST_VERTEX_CONVENTION,
+                        "first": moderngl.FIRST_VERTEX_CONVENTION}[PROVOKING]
+
+
+@dataclass
+class _MeshBuffers:
+    vbo: moderngl.Buffer
+    ibo: moderngl.Buffer
+    face_count: int
+
+    def release(self):
+        self.vbo.release()
+        self.ibo.release()
+
+
+def upload_value(uniform, value: np.ndarray) -> None:
+    """Write a float32/int32 value; matrices (math convention) go up column-major."""
+    value = np.asarray(value)
+    if value.ndim == 2 and value.shape[0] == value.shape[1]:
+        value = value.T
+    uniform.write(np.ascontiguousarray(value).tobytes())
+
+
+class Renderer:
+    """Owns GPU buffers and programs for one context; draws into any framebuffer."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.programs = ProgramCache(ctx)
+        self._buffers: dict[int, _MeshBuffers] = {}  # id(layout) -> buffers
+        self._layouts: dict[int, Layout] = {}  # keeps ids stable while buffers live
+        self._vaos: dict[tuple[int, int], moderngl.VertexArray] = {}
+        self.prepared: PreparedScene | None = None
+
+    # ---------------------------------------------------------------- resources
+    def set_scene(self, prepared: PreparedScene) -> None:
+        """Upload the scene's meshes; buffers no longer used are released."""
+        wanted = {id(obj.layout): obj.layout for obj in prepared.objects}
+        for key in [k for k in self._buffers if k not in wanted]:
+            self._release_mesh(key)
+        for key, layout in wanted.items():
+            if key not in self._buffers:
+                self._buffers[key] = _MeshBuffers(
+                    self.ctx.buffer(layout.interleaved().tobytes()),
+                    self.ctx.buffer(np.ascontiguousarray(layout.indices, np.uint32).tobytes()),
+                    layout.face_count)
+                self._layouts[key] = layout
+        self.prepared = prepared
+
+    def _release_mesh(self, key: int) -> None:
+        for vao_key in [k for k in self._vaos if k[1] == key]:
+            self._vaos.pop(vao_key).release()
+        self._buffers.pop(key).release()
+        self._layouts.pop(key)
+
+    def release(self) -> None:
+        for key in list(self._buffers):
+            self._release_mesh(key)
+        self.programs.release()
+        self.prepared = None
+
+    def _vao(self, program: moderngl.Program, layout_key: int) -> moderngl.VertexArray:
+        key = (program.glo, layout_key)
+        vao = self._vaos.get(key)
+        if vao is None:
+            buffers = self._buffers[layout_key]
+            names = [name for name, _ in ATTRIBUTES]
+            # Attributes a program does not use are skipped ('3x4' = 12 padding bytes).
+            fmt = " ".join(part if name in program else f"{part[0]}x4"
+                           for part, name in zip(VERTEX_FORMAT.split(), names, strict=True))
+            used = [name for name in names if name in program]
+            vao = self.ctx.vertex_array(program, [(buffers.vbo, fmt, *used)], buffers.ibo,
+                                        index_element_size=4)
+            self._vaos[key] = vao
+        return vao
+
+    # ---------------------------------------------------------------- drawing
+    def program_for(self, mode: str, uniforms: FrameUniforms, general: bool = False):
+        defines = uniforms.specialisation.defines()
+        if general:  # the benchmark baseline: maximum-size arrays, counts at run time
+            defines.update(GENERAL=1, NUM_POINT_LIGHTS=MAX_LIGHTS, NUM_DIR_LIGHTS=MAX_LIGHTS)
+        shader = MODES[mode].shader
+        return self.programs.get(f"{shader}.vert", f"{shader}.frag", defines)
+
+    def draw(self, fbo: moderngl.Framebuffer, uniforms: FrameUniforms, mode: str, *,
+             viewport: tuple[int, int, int, int] | None = None, clear: bool = True,
+             background=None, general: bool = False) -> None:
+        """Draw every object of the current scene with `mode` into `fbo`."""
+        if self.prepared is None:
+            raise RuntimeError("Renderer.draw before set_scene")
+        ctx = self.ctx
+        fbo.use()
+        fbo.viewport = viewport or (0, 0, *uniforms.size)
+        if clear:
+            self.clear(fbo, background, viewport)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+        ctx.depth_func = "<"  # moderngl records '<=' but never tells GL: set it ourselves
+        ctx.provoking_vertex = PROVOKING_CONVENTION  # write-only in moderngl: always set
+        program = self.program_for(mode, uniforms, general)
+        self._write(program, uniforms.values)
+        for obj, obj_uniforms in zip(self.prepared.objects, uniforms.objects, strict=True):
+            self._write(program, obj_uniforms.values)
+            ctx.front_face = "cw" if obj_uniforms.mirrored else "ccw"
+            self._vao(program, id(obj.layout)).render(moderngl.TRIANGLES)
+        ctx.front_face = "ccw"
+
+    def clear(self, fbo: moderngl.Framebuffer, background=None, viewport=None) -> None:
+        """Background colour and depth 1. (Integer attachments are not cleared here: glClear
+        on them is undefined; OffscreenTarget resets its face-id texture itself.)"""
+        bg = self.prepared.scene.render.background if background is None else background
+        fbo.clear(*bg, 1.0, depth=1.0, viewport=viewport)
+
+    @staticmethod
+    def _write(program: moderngl.Program, values: dict[str, np.ndarray]) -> None:
+        for name, value in values.items():
+            if name in program:
+                upload_value(program[name], value)

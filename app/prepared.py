@@ -1,0 +1,90 @@
+"""A Scene turned into render-ready objects: prepared meshes, layouts, model matrices, bounds.
+
+Both back ends (GPU and reference) and every front end (capture, viewer, bench) start here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.layout import Layout, build_layout
+from app.meshes import MeshData, PreparedMesh, load_mesh, prepare_mesh
+from app.scene import Scene, SceneObject
+from app.transforms import model_matrix
+
+
+@dataclass(frozen=True)
+class PreparedObject:
+    spec: SceneObject
+    mesh: PreparedMesh
+    layout: Layout
+    model: np.ndarray  # (4, 4) float64: world from recentred model coordinates
+    face_offset: int  # face id of this object's first triangle
+    radius: float  # bounding-sphere radius about the recentred origin, model units
+
+    @property
+    def mirrored(self) -> bool:
+        """A negative-determinant transform flips the winding, and with it front/back."""
+        return bool(np.linalg.det(self.model[:3, :3]) < 0)
+
+
+@dataclass
+class MeshCache:
+    """Loaded and prepared meshes, reused across scenes (the viewer re-prepares live)."""
+
+    loaded: dict[str, MeshData] = field(default_factory=dict)
+    prepared: dict[tuple, tuple[PreparedMesh, Layout]] = field(default_factory=dict)
+
+    def load(self, spec: str) -> MeshData:
+        if spec not in self.loaded:
+            self.loaded[spec] = load_mesh(spec)
+        return self.loaded[spec]
+
+    def prepare(self, spec: str, normals: str, crease_angle: float) -> tuple[PreparedMesh, Layout]:
+        key = (spec, normals, float(crease_angle))
+        if key not in self.prepared:
+            mesh = prepare_mesh(self.load(spec), normals=normals, crease_angle=crease_angle)
+            self.prepared[key] = (mesh, build_layout(mesh))
+        return self.prepared[key]
+
+
+@dataclass(frozen=True)
+class PreparedScene:
+    scene: Scene
+    objects: tuple[PreparedObject, ...]
+    center: np.ndarray  # (3,) float64 world bounding-sphere centre
+    radius: float  # world bounding-sphere radius
+
+    @property
+    def face_count(self) -> int:
+        return sum(obj.layout.face_count for obj in self.objects)
+
+    @property
+    def vertex_count(self) -> int:
+        return sum(obj.layout.vertex_count for obj in self.objects)
+
+
+def _enclosing_sphere(centers: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, float]:
+    lo = (centers - radii[:, None]).min(axis=0)
+    hi = (centers + radii[:, None]).max(axis=0)
+    center = (lo + hi) / 2
+    radius = float(np.max(np.linalg.norm(centers - center, axis=1) + radii))
+    return center, radius
+
+
+def prepare_scene(scene: Scene, cache: MeshCache | None = None) -> PreparedScene:
+    cache = cache or MeshCache()
+    objects = []
+    offset = 0
+    for spec in scene.objects:
+        mesh, layout = cache.prepare(spec.mesh, spec.normals, spec.crease_angle)
+        model = model_matrix(spec.translate, spec.rotate, spec.scale, mesh.center)
+        radius = float(np.sqrt(np.max(np.sum(mesh.positions ** 2, axis=1))))
+        objects.append(PreparedObject(spec, mesh, layout, model, offset, radius))
+        offset += layout.face_count
+    centers = np.array([obj.model[:3, 3] for obj in objects])
+    radii = np.array([obj.radius * np.max(np.abs(obj.spec.scale)) for obj in objects])
+    center, radius = _enclosing_sphere(centers, radii)
+    return PreparedScene(scene, tuple(objects), center, radius)

@@ -1,0 +1,112 @@
+"""frame_uniforms: the one source of every uniform, for the GPU and the reference alike.
+
+Matrices are composed in float64 (view·model on the CPU, so a 1-unit object at 1e6 keeps its
+precision) and handed out as the float32 values the GPU receives; the reference renderer
+starts from exactly these float32 values. Matrices are in math convention (``M @ v``); the
+GPU upload transposes them to GLSL's column-major order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.prepared import PreparedScene
+from app.scene import Camera
+from app.shading import Specialisation, specialise
+from app.transforms import fit_near_far, look_at, normal_matrix, perspective
+
+F32 = np.float32
+
+
+@dataclass(frozen=True)
+class ObjectUniforms:
+    values: dict[str, np.ndarray]  # GLSL name -> float32 / int32 value
+    model_view: np.ndarray  # (4, 4) float64
+    mirrored: bool  # negative determinant: front faces are clockwise in window space
+
+
+@dataclass(frozen=True)
+class FrameUniforms:
+    values: dict[str, np.ndarray]  # per-frame GLSL uniforms
+    objects: tuple[ObjectUniforms, ...]
+    specialisation: Specialisation
+    size: tuple[int, int]
+    camera: Camera
+    view: np.ndarray  # (4, 4) float64
+    projection: np.ndarray  # (4, 4) float64
+    near: float
+    far: float
+
+
+def camera_planes(prepared: PreparedScene, camera: Camera) -> tuple[float, float]:
+    """The camera's near/far, or fitted to the scene's bounding sphere where omitted."""
+    near, far = fit_near_far(camera.eye, prepared.center, prepared.radius)
+    if camera.far is not None:
+        far = camera.far
+    if camera.near is not None:
+        near = camera.near
+    if not near < far:  # one given, the other fitted past it
+        near, far = (near, near * 1e4) if camera.near is not None else (far * 1e-4, far)
+    return near, far
+
+
+def _light_arrays(prepared: PreparedScene, view: np.ndarray) -> dict[str, np.ndarray]:
+    values: dict[str, np.ndarray] = {}
+    lights = prepared.scene.lights
+    points = [light for light in lights if light.kind == "point"]
+    dirs = [light for light in lights if light.kind == "directional"]
+    if points:
+        pos = np.array([(*light.position, 1.0) for light in points], np.float64)
+        values["u_point_position_view"] = (pos @ view.T)[:, :3].astype(F32)
+        values["u_point_diffuse"] = np.array([light.diffuse for light in points], F32)
+        values["u_point_specular"] = np.array([light.specular for light in points], F32)
+    if dirs:
+        d = np.array([light.direction for light in dirs], np.float64) @ view[:3, :3].T
+        values["u_dir_direction_view"] = (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(F32)
+        values["u_dir_diffuse"] = np.array([light.diffuse for light in dirs], F32)
+        values["u_dir_specular"] = np.array([light.specular for light in dirs], F32)
+    values["u_point_count"] = np.int32(len(points))  # the general program only
+    values["u_dir_count"] = np.int32(len(dirs))
+    return values
+
+
+def frame_uniforms(prepared: PreparedScene, camera: Camera | None = None,
+                   size: tuple[int, int] | None = None, *, term_view: str = "full",
+                   show_normals: bool = False) -> FrameUniforms:
+    scene = prepared.scene
+    camera = camera or scene.camera
+    size = size or scene.render.size
+    width, height = size
+    near, far = camera_planes(prepared, camera)
+    view = look_at(camera.eye, camera.target, camera.up)
+    projection = perspective(camera.fov_y, width / height, near, far)
+    values = {
+        "u_projection": projection.astype(F32),
+        "u_ambient": np.array(scene.ambient, F32),
+        **_light_arrays(prepared, view),
+    }
+    objects = []
+    for obj in prepared.objects:
+        model_view = view @ obj.model  # float64: camera-relative before rounding to float32
+        material = obj.spec.material
+        objects.append(ObjectUniforms(
+            values={
+                "u_model_view": model_view.astype(F32),
+                "u_normal_matrix": normal_matrix(model_view).astype(F32),
+                "u_ka": np.array(material.ka, F32),
+                "u_kd": np.array(material.kd, F32),
+                "u_ks": np.array(material.ks, F32),
+                "u_shininess": F32(material.shininess),
+                "u_face_offset": np.int32(obj.face_offset),
+            },
+            model_view=model_view,
+            mirrored=obj.mirrored,
+        ))
+    return FrameUniforms(
+        values=values, objects=tuple(objects),
+        specialisation=specialise(scene, term_view, show_normals),
+        size=(width, height), camera=camera, view=view, projection=projection,
+        near=near, far=far,
+    )

@@ -1,0 +1,116 @@
+// The illumination equation, once (DESIGN §1). Included by every program; mirrored line
+// for line by app/reference/shade.py (same function and variable names).
+//
+//   I = ka·ia + Σ_m [ kd·i_md·(L·N)        if L·N > 0
+//                   + ks·i_ms·(R·V)^α      if L·N > 0 and R·V > 0 ],   R = 2(L·N)N − L
+//
+// All vectors are view space (eye at the origin). Specialised by #defines injected after
+// #version: NUM_POINT_LIGHTS, NUM_DIR_LIGHTS, SPECULAR_FORM (1 stable, 2 naive),
+// TERM_AMBIENT, TERM_DIFFUSE, TERM_SPECULAR (terms zero for the whole scene compile out),
+// SHOW_NORMALS, GENERAL (run-time light counts: the benchmark baseline).
+
+#include "common.glsl"
+
+uniform vec3 u_ambient;        // i_a
+uniform vec3 u_ka;             // material
+uniform vec3 u_kd;
+uniform vec3 u_ks;
+uniform float u_shininess;     // alpha >= 0
+
+#if GENERAL
+// The general program (benchmark baseline only): arrays of the maximum size, counts at run time.
+uniform int u_point_count;
+uniform int u_dir_count;
+#endif
+#if NUM_POINT_LIGHTS > 0
+uniform vec3 u_point_position_view[NUM_POINT_LIGHTS];
+uniform vec3 u_point_diffuse[NUM_POINT_LIGHTS];    // i_d
+uniform vec3 u_point_specular[NUM_POINT_LIGHTS];   // i_s
+#endif
+#if NUM_DIR_LIGHTS > 0
+uniform vec3 u_dir_direction_view[NUM_DIR_LIGHTS]; // unit, towards the light
+uniform vec3 u_dir_diffuse[NUM_DIR_LIGHTS];
+uniform vec3 u_dir_specular[NUM_DIR_LIGHTS];
+#endif
+
+// (R·V)^alpha for unit R and V with R·V > 0; 0 where R·V <= 0 (the inclusion rule).
+float specular_power(vec3 R, vec3 V, float alpha) {
+#if SPECULAR_FORM == 1
+    // stable: d = |R − V|²/2 equals 1 − R·V without cancellation; (R·V)^α = exp(α·log1p(−d))
+    vec3 w = R - V;
+    float d = 0.5 * dot(w, w);
+    if (d >= 1.0) return 0.0;                       // R·V <= 0
+    float ln_rv = (d < 0.0625)
+        ? -d * (1.0 + d * (0.5 + d * (1.0 / 3.0 + d * (0.25 + d * 0.2))))   // log1p(−d) series
+        : log(1.0 - d);
+    return exp(alpha * ln_rv);
+#else
+    // naive: pow(R·V, α); the base is clamped to 1 (R·V may round to 1 + 1 ulp)
+    float rv = dot(R, V);
+    if (rv <= 0.0) return 0.0;
+    return pow(min(rv, 1.0), alpha);
+#endif
+}
+
+// One light's diffuse + specular at a point with unit normal N, unit light vector L and unit
+// view vector V (view_defined false when the eye is on the surface: no specular then).
+vec3 light_term(vec3 N, vec3 L, vec3 V, bool view_defined, vec3 i_d, vec3 i_s) {
+    float ln = dot(L, N);
+    if (!(ln > 0.0)) return vec3(0.0);              // also excludes NaN
+    vec3 result = vec3(0.0);
+#if TERM_DIFFUSE
+    result += u_kd * i_d * ln;
+#endif
+#if TERM_SPECULAR
+    if (view_defined) {
+        vec3 R = 2.0 * ln * N - L;
+        result += u_ks * i_s * specular_power(R, V, u_shininess);
+    }
+#endif
+    return result;
+}
+
+// The equation at view-space point P with unit normal N.
+vec3 shade(vec3 P, vec3 N) {
+    vec3 I = vec3(0.0);
+#if TERM_AMBIENT
+    I += u_ka * u_ambient;
+#endif
+#if TERM_DIFFUSE || TERM_SPECULAR
+    float p2 = dot(P, P);
+    bool view_defined = p2 > UNDEFINED_LENGTH2;
+    vec3 V = view_defined ? -P * inversesqrt(p2) : vec3(0.0);
+#if NUM_POINT_LIGHTS > 0
+    for (int m = 0; m < NUM_POINT_LIGHTS; ++m) {
+#if GENERAL
+        if (m >= u_point_count) break;
+#endif
+        vec3 to_light = u_point_position_view[m] - P;
+        float t2 = dot(to_light, to_light);
+        if (t2 > UNDEFINED_LENGTH2) {                // a light at the point contributes nothing
+            vec3 L = to_light * inversesqrt(t2);
+            I += light_term(N, L, V, view_defined, u_point_diffuse[m], u_point_specular[m]);
+        }
+    }
+#endif
+#if NUM_DIR_LIGHTS > 0
+    for (int m = 0; m < NUM_DIR_LIGHTS; ++m) {
+#if GENERAL
+        if (m >= u_dir_count) break;
+#endif
+        I += light_term(N, u_dir_direction_view[m], V, view_defined, u_dir_diffuse[m],
+                        u_dir_specular[m]);
+    }
+#endif
+#endif
+    return I;
+}
+
+// Colour output: the lit intensity, or the normal as colour (viewer's N key).
+vec3 shaded_output(vec3 P, vec3 N) {
+#if SHOW_NORMALS
+    return 0.5 * N + 0.5;
+#else
+    return shade(P, N);
+#endif
+}

@@ -1,0 +1,14 @@
+#version 330 core
+// Phong: position and normal interpolated; the equation is evaluated per fragment.
+#include "common.glsl"
+#include "transform.glsl"
+
+out vec3 v_position_view;
+out vec3 v_normal_view;        // unit at the vertices; renormalised per fragment
+flat out vec3 v_face_normal_view;  // the fallback where the interpolated normal vanishes
+
+void main() {
+    v_position_view = transform_position();
+    v_normal_view = normalize_or(u_normal_matrix * in_normal, vec3(0.0));
+    v_face_normal_view = normalize_or(u_normal_matrix * in_face_normal, vec3(0.0));
+}
