@@ -66,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("demo", help="the viewer on the default scene (or a triptych if headless)")
     p.add_argument("-o", "--output", default="shadelab-demo.png",
                    help="where the headless triptych goes (default: %(default)s)")
-    p.set_defaults(handler="app.viewer:demo_main")
+    p.set_defaults(handler="app.demo:demo_main")
 
     p = sub.add_parser("view", help="interactive viewer")
     _path_arg(p)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from app.frame import Frame
-from app.gpu.offscreen import OffscreenTarget, create_context, renderer_string
+from app.gpu.offscreen import OffscreenTarget, renderer_string, shared_context
 from app.gpu.renderer import Renderer
 from app.prepared import PreparedScene
 from app.uniforms import FrameUniforms
@@ -13,7 +13,7 @@ class GLEngine:
     name = "gl"
 
     def __init__(self, ctx=None):
-        self.ctx = ctx or create_context()
+        self.ctx = ctx or shared_context()
         self.renderer = Renderer(self.ctx)
         self._targets: dict[tuple, OffscreenTarget] = {}
         self.renderer_string = renderer_string(self.ctx)

@@ -23,6 +23,17 @@ def create_context(require: int = 330):
                             f"context through EGL ({exc}); {_INSTALL_HINT}") from None
 
 
+_SHARED: dict[str, object] = {}
+
+
+def shared_context():
+    """The process's one standalone context. moderngl does not switch contexts for you, so
+    everything headless in a process (API, tests, benchmarks) draws through this one."""
+    if "ctx" not in _SHARED:
+        _SHARED["ctx"] = create_context()
+    return _SHARED["ctx"]
+
+
 def renderer_string(ctx) -> str:
     info = ctx.info
     return f"{info['GL_RENDERER']} ({info['GL_VERSION']})"

@@ -1,0 +1,28 @@
+"""``shadelab demo``: the viewer on the default scene, or the triptych when there is no display."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+
+def display_available() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def demo_main(args) -> int:
+    if display_available():
+        from app.viewer import run_viewer
+
+        return run_viewer(path=None, window=None, size=None, samples=0,
+                          screenshot_dir="screenshots", mode=None)
+    from app.capture import render_modes, write_frames
+    from app.io import check_output_path
+    from app.shading import MODE_NAMES
+
+    out = check_output_path(args.output, kinds=(".png",))
+    prepared, frames = render_modes(None, list(MODE_NAMES), None, "gl", 0)
+    write_frames(out, prepared, frames, "gl")
+    print(f"shadelab: no display, so no viewer; wrote the flat | Gouraud | Phong triptych of "
+          f"the default scene to {out}", file=sys.stderr)
+    return 0
