@@ -34,6 +34,14 @@ def shared_context():
     return _SHARED["ctx"]
 
 
+def parking_framebuffer(ctx):
+    """A 1x1 framebuffer kept for the context's life, bound before any target is released."""
+    fbo = getattr(ctx, "_shadelab_parking", None)
+    if fbo is None:
+        fbo = ctx._shadelab_parking = ctx.simple_framebuffer((1, 1))
+    return fbo
+
+
 def renderer_string(ctx) -> str:
     info = ctx.info
     return f"{info['GL_RENDERER']} ({info['GL_VERSION']})"
@@ -90,6 +98,9 @@ class OffscreenTarget:
                 "face": flip(face).copy(), "depth": flip(depth).copy()}
 
     def release(self) -> None:
+        # moderngl re-binds its current framebuffer around later calls; binding a deleted
+        # one is GL_INVALID_OPERATION, so park the context on a live framebuffer first.
+        parking_framebuffer(self.ctx).use()
         for obj in (self.fbo, self.color, self.face, self.color8, self.depth,
                     self.msaa_fbo, self.resolved_fbo, *getattr(self, "_msaa", ()),
                     getattr(self, "_msaa_depth", None), *getattr(self, "_resolved", ())):

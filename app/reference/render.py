@@ -1,0 +1,121 @@
+"""The reference renderer: the GPU pipeline stage by stage in NumPy, reading nothing from GL.
+
+Vertex stage: gl_Position in float32 exactly as llvmpipe evaluates it (it decides coverage);
+lighting in float64 from the float32 inputs the GPU receives (layout arrays, uniforms), through
+app/reference/shade.py, which mirrors shaders/lighting.glsl. Varyings are float32, as on the GPU.
+Rasterisation, clipping and depth: app/reference/raster.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.frame import Frame, to_unorm8
+from app.prepared import PreparedScene
+from app.reference.raster import RasterTarget
+from app.reference.shade import Lighting, normalize_or
+from app.reference.vertex import mat_vec_f32
+from app.uniforms import FrameUniforms
+
+F64 = np.float64
+Z_AXIS = np.array([0.0, 0.0, 1.0])
+
+
+def _affine(matrix64: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(M @ [p, 1]).xyz in float64."""
+    return points.astype(F64) @ matrix64[:3, :3].T + matrix64[:3, 3]
+
+
+def _vertex_stage(layout, object_values, frame_values):
+    model_view = object_values["u_model_view"]
+    position = np.c_[layout.position, np.ones(len(layout.position), np.float32)]
+    p_view = mat_vec_f32(model_view, position)  # GLSL: u_model_view * vec4(in_position, 1)
+    clip = mat_vec_f32(frame_values["u_projection"], p_view)  # u_projection * p_view
+    return clip
+
+
+def _flat_varyings(layout, mv, nm, lighting, two_sided):
+    """flat.vert at each triangle's provoking vertex (others are never read)."""
+    centroid_view = _affine(mv, layout.face_centroid)
+    face_normal_view = normalize_or(layout.face_normal.astype(F64) @ nm.T, Z_AXIS)
+    flat = {"v_color": lighting.shaded_output(centroid_view, face_normal_view)}
+    if two_sided:
+        flat["v_color_back"] = lighting.shaded_output(centroid_view, -face_normal_view)
+    return {}, flat
+
+
+def _gouraud_varyings(layout, mv, nm, lighting, two_sided):
+    position_view = _affine(mv, layout.position)
+    normal_view = normalize_or(layout.normal.astype(F64) @ nm.T, Z_AXIS)
+    smooth = {"v_color": lighting.shaded_output(position_view, normal_view)}
+    if two_sided:
+        smooth["v_color_back"] = lighting.shaded_output(position_view, -normal_view)
+    return smooth, {}
+
+
+def _phong_varyings(layout, mv, nm, lighting, two_sided):
+    zero = np.zeros(3)
+    return ({"v_position_view": _affine(mv, layout.position),
+             "v_normal_view": normalize_or(layout.normal.astype(F64) @ nm.T, zero)},
+            {"v_face_normal_view": normalize_or(layout.face_normal.astype(F64) @ nm.T, zero)})
+
+
+def _colour_from_vertex(frags, front, lighting, two_sided):
+    """flat.frag / gouraud.frag: pick the front or back colour."""
+    varyings = {**frags.smooth, **frags.flat}
+    color = varyings["v_color"].astype(F64)
+    if two_sided:
+        color = np.where(front[:, None], color, varyings["v_color_back"])
+    return color
+
+
+def _colour_per_fragment(frags, front, lighting, two_sided):
+    """phong.frag: renormalise, fall back to the face normal, flip for back faces."""
+    face_normal = normalize_or(frags.flat["v_face_normal_view"].astype(F64), Z_AXIS)
+    normal = normalize_or(frags.smooth["v_normal_view"], face_normal)
+    if two_sided:
+        normal = np.where(front[:, None], normal, -normal)
+    return lighting.shaded_output(frags.smooth["v_position_view"], normal)
+
+
+_STAGES = {
+    "flat": (_flat_varyings, _colour_from_vertex),
+    "gouraud": (_gouraud_varyings, _colour_from_vertex),
+    "phong": (_phong_varyings, _colour_per_fragment),
+}
+
+
+class ReferenceEngine:
+    """Renders the same Frame as GLEngine, in NumPy."""
+
+    name = "numpy"
+    renderer_string = "shadelab NumPy reference"
+
+    def render(self, prepared: PreparedScene, uniforms: FrameUniforms, mode: str) -> Frame:
+        width, height = uniforms.size
+        spec = uniforms.specialisation
+        two_sided = spec.two_sided
+        varyings_for, colour_for = _STAGES[mode]
+        target = RasterTarget(width, height)
+        color = np.empty((height, width, 3), F64)
+        color[:] = prepared.scene.render.background
+        for obj, obj_uniforms in zip(prepared.objects, uniforms.objects, strict=True):
+            values = obj_uniforms.values
+            lighting = Lighting(uniforms.values, values, spec)
+            mv = values["u_model_view"].astype(F64)
+            nm = values["u_normal_matrix"].astype(F64)
+            smooth, flat = varyings_for(obj.layout, mv, nm, lighting, two_sided)
+            frags = target.draw(_vertex_stage(obj.layout, values, uniforms.values),
+                                obj.layout.indices, smooth=smooth, flat=flat,
+                                face_offset=int(values["u_face_offset"]))
+            front = frags.front_facing ^ obj_uniforms.mirrored  # glFrontFace(GL_CW) if mirrored
+            color[frags.y, frags.x] = colour_for(frags, front, lighting, two_sided)
+        color32 = np.flipud(color).astype(np.float32)  # row 0 at the top, as GL is flipped
+        return Frame(color=color32,
+                     depth=np.flipud(target.depth).astype(np.float32),
+                     face=np.flipud(target.face).copy(),
+                     color8=to_unorm8(color32), mode=mode, engine=self.name,
+                     info={"renderer": self.renderer_string})
+
+    def release(self) -> None:
+        pass

@@ -1,0 +1,105 @@
+"""The illumination equation in NumPy float64, mirroring shaders/lighting.glsl line for line.
+
+Same function and variable names as the GLSL, vectorised over points (arrays of shape
+(M, 3)). Inputs are the float32 values the GPU receives, promoted to float64. One deliberate
+difference: specular_power evaluates (R·V)^α exactly (log1p in float64) for both forms, so the
+reference measures the error of the GPU's float32 series / pow rather than copying it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app.shading import Specialisation
+
+UNDEFINED_LENGTH2 = 1e-30  # shaders/common.glsl
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("...i,...i->...", a, b)
+
+
+def normalize_or(v: np.ndarray, fallback) -> np.ndarray:
+    """Unit vector, or `fallback` where v is undefined (zero length)."""
+    l2 = dot(v, v)
+    defined = l2 > UNDEFINED_LENGTH2
+    safe = np.where(defined, l2, 1.0)
+    return np.where(defined[..., None], v / np.sqrt(safe)[..., None],
+                    np.broadcast_to(fallback, v.shape))
+
+
+def specular_power(R: np.ndarray, V: np.ndarray, alpha: float, form: str) -> np.ndarray:
+    """(R·V)^alpha where R·V > 0, else 0 (the inclusion rule), per the scene's form."""
+    if form == "stable":
+        w = R - V
+        d = 0.5 * dot(w, w)  # = 1 - R·V for unit vectors
+        included = d < 1.0
+        ln_rv = np.log1p(-np.where(included, d, 0.0))
+    else:
+        rv = dot(R, V)
+        included = rv > 0.0
+        ln_rv = np.log(np.minimum(np.where(included, rv, 1.0), 1.0))
+    return np.where(included, np.exp(alpha * ln_rv), 0.0)
+
+
+class Lighting:
+    """The uniforms of lighting.glsl for one object, in float64, and the equation itself."""
+
+    def __init__(self, frame_values: dict, object_values: dict, spec: Specialisation):
+        f64 = lambda name, values: np.asarray(values[name], np.float64)  # noqa: E731
+        self.spec = spec
+        self.u_ambient = f64("u_ambient", frame_values)
+        self.u_ka = f64("u_ka", object_values)
+        self.u_kd = f64("u_kd", object_values)
+        self.u_ks = f64("u_ks", object_values)
+        self.u_shininess = float(object_values["u_shininess"])
+        empty = np.zeros((0, 3))
+        get = lambda name: f64(name, frame_values) if name in frame_values else empty  # noqa: E731
+        self.u_point_position_view = get("u_point_position_view")[:spec.point_lights]
+        self.u_point_diffuse = get("u_point_diffuse")[:spec.point_lights]
+        self.u_point_specular = get("u_point_specular")[:spec.point_lights]
+        self.u_dir_direction_view = get("u_dir_direction_view")[:spec.dir_lights]
+        self.u_dir_diffuse = get("u_dir_diffuse")[:spec.dir_lights]
+        self.u_dir_specular = get("u_dir_specular")[:spec.dir_lights]
+
+    def light_term(self, N, L, V, view_defined, i_d, i_s) -> np.ndarray:
+        ln = dot(L, N)
+        lit = ln > 0.0
+        result = np.zeros_like(N)
+        if self.spec.diffuse:
+            result += self.u_kd * i_d * ln[:, None]
+        if self.spec.specular:
+            R = 2.0 * ln[:, None] * N - L
+            power = specular_power(R, V, self.u_shininess, self.spec.specular_form)
+            result += (self.u_ks * i_s) * np.where(view_defined, power, 0.0)[:, None]
+        return np.where(lit[:, None], result, 0.0)
+
+    def shade(self, P: np.ndarray, N: np.ndarray) -> np.ndarray:
+        """The equation at view-space points P (M, 3) with unit normals N (M, 3)."""
+        I = np.zeros_like(P)  # noqa: E741 - the equation's name
+        if self.spec.ambient:
+            I += self.u_ka * self.u_ambient
+        if not (self.spec.diffuse or self.spec.specular):
+            return I
+        p2 = dot(P, P)
+        view_defined = p2 > UNDEFINED_LENGTH2
+        V = np.where(view_defined[:, None], -P / np.sqrt(np.where(view_defined, p2, 1.0))[:, None],
+                     0.0)
+        for m in range(len(self.u_point_position_view)):
+            to_light = self.u_point_position_view[m] - P
+            t2 = dot(to_light, to_light)
+            present = t2 > UNDEFINED_LENGTH2  # a light at the point contributes nothing
+            L = to_light / np.sqrt(np.where(present, t2, 1.0))[:, None]
+            term = self.light_term(N, L, V, view_defined, self.u_point_diffuse[m],
+                                   self.u_point_specular[m])
+            I += np.where(present[:, None], term, 0.0)
+        for m in range(len(self.u_dir_direction_view)):
+            L = np.broadcast_to(self.u_dir_direction_view[m], P.shape)
+            I += self.light_term(N, L, V, view_defined, self.u_dir_diffuse[m],
+                                 self.u_dir_specular[m])
+        return I
+
+    def shaded_output(self, P: np.ndarray, N: np.ndarray) -> np.ndarray:
+        if self.spec.show_normals:
+            return 0.5 * N + 0.5
+        return self.shade(P, N)

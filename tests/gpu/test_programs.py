@@ -1,0 +1,189 @@
+"""The three GLSL programs against the model evaluated independently in float64 (issue 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.scene import Camera
+from app.shading import MODE_NAMES
+from app.uniforms import frame_uniforms
+from tests.analytic import equation, pixel_rays, ray_barycentrics, unit
+from tests.helpers import SHINY, array_scene, directional, point, prepared_mesh
+
+SIZE = (128, 128)
+CAMERA = Camera(eye=(0.0, 0.0, 2.2), target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov_y=60.0)
+TRIANGLE = np.array([[-1.2, -1.0, 0.0], [1.3, -0.9, 0.0], [0.1, 1.2, 0.0]])
+NORMALS = unit(np.array([[-0.3, -0.2, 1.0], [0.4, -0.1, 1.0], [0.0, 0.5, 1.0]]))
+LIGHTS = {
+    "directional": directional((0.3, 0.4, 1.0), diffuse=(0.9, 0.8, 0.7), specular=(1, 1, 1)),
+    "point": point((0.5, 0.6, 1.5), diffuse=(0.8, 0.9, 1.0), specular=(0.9, 0.9, 0.9)),
+}
+AMBIENT = (0.3, 0.3, 0.3)
+
+
+def triangle_scene(light):
+    mesh = prepared_mesh(TRIANGLE, [[0, 1, 2]], NORMALS)
+    return array_scene([(mesh, SHINY)], lights=[light], camera=CAMERA, size=SIZE,
+                       ambient=AMBIENT)
+
+
+def expected_image(prepared, light, mode):
+    """The equation in float64 at each mode's evaluation point, for every pixel centre."""
+    uniforms = frame_uniforms(prepared)
+    view = uniforms.view
+    tri_view = (np.c_[TRIANGLE, np.ones(3)] @ view.T)[:, :3]
+    normals_view = unit(NORMALS @ view[:3, :3].T)
+    if light.kind == "point":
+        vector = (view @ np.r_[light.position, 1.0])[:3]
+    else:
+        vector = view[:3, :3] @ np.asarray(light.direction)
+    m = SHINY
+    lit = lambda P, N: equation(P, N, ka=m.ka, kd=m.kd, ks=m.ks, alpha=m.shininess,  # noqa: E731
+                                ambient=AMBIENT, lights=[(light.kind, vector, light.diffuse,
+                                                          light.specular)])
+    P, bary = ray_barycentrics(pixel_rays(SIZE, CAMERA.fov_y), tri_view)
+    flat_p = P.reshape(-1, 3)
+    bary = bary.reshape(-1, 3)
+    if mode == "flat":
+        face_n = unit(np.cross(tri_view[1] - tri_view[0], tri_view[2] - tri_view[0]))
+        value = lit(tri_view.mean(axis=0)[None], face_n[None])
+        return np.broadcast_to(value, flat_p.shape).reshape(*P.shape)
+    if mode == "gouraud":
+        vertex_colors = lit(tri_view, normals_view)
+        return (bary @ vertex_colors).reshape(P.shape)
+    return lit(flat_p, unit(bary @ normals_view)).reshape(P.shape)
+
+
+@pytest.mark.parametrize("light_kind", sorted(LIGHTS))
+@pytest.mark.parametrize("mode", MODE_NAMES)
+def test_large_triangle_matches_equation(gl_engine, mode, light_kind):
+    light = LIGHTS[light_kind]
+    prepared = triangle_scene(light)
+    frame = gl_engine.render(prepared, frame_uniforms(prepared), mode)
+    assert np.isfinite(frame.color).all() and np.isfinite(frame.depth).all()
+    covered = frame.face == 0
+    assert covered.sum() > 0.3 * SIZE[0] * SIZE[1], "the triangle should fill much of the image"
+    expected = expected_image(prepared, light, mode)
+    error = np.abs(frame.color - expected)[covered]
+    # 1e-5 absolute: values are O(1); float32 evaluation of the equation contributes a few
+    # ulp (~1e-7 each), interpolation of unit-scale attributes across a 128-px triangle with
+    # constant w (it faces the camera) ~1e-6 (notes §1.4 measured 1.8e-5 worst with w≡1 on
+    # random triangles, here the gradients are small), and alpha=8 amplifies an R·V error
+    # 8-fold: the budget is ~1e-5.
+    assert error.max() <= 1e-5, f"max error {error.max():.3g}"
+
+
+def sphere_scene(mode="phong", two_sided=False, lights=None, size=(96, 96), specular="stable"):
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=2)
+    mesh = prepared_mesh(sphere.vertices, sphere.faces)
+    camera = Camera(eye=(0.4, 0.5, 3.2), target=(0, 0, 0), up=(0, 1, 0), fov_y=45)
+    return array_scene([(mesh, SHINY)], lights=[LIGHTS["point"], LIGHTS["directional"]] if lights is None else lights,
+                       camera=camera, size=size, ambient=AMBIENT, two_sided=two_sided,
+                       specular=specular, mode=mode)
+
+
+def test_flat_is_one_colour_per_triangle_equal_to_the_centroid_equation(gl_engine):
+    prepared = sphere_scene()
+    uniforms = frame_uniforms(prepared)
+    frame = gl_engine.render(prepared, uniforms, "flat")
+    mesh = prepared.objects[0].mesh
+    view = uniforms.view
+    p_view = (np.c_[mesh.positions, np.ones(len(mesh.positions))] @ view.T)[:, :3]
+    tri = p_view[mesh.faces]
+    centroid = tri.mean(axis=1)
+    face_n = unit(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]))
+    lights = [(light.kind, (view @ np.r_[light.position, 1])[:3] if light.kind == "point"
+               else view[:3, :3] @ light.direction, light.diffuse, light.specular)
+              for light in prepared.scene.lights]
+    m = SHINY
+    expected = equation(centroid, face_n, ka=m.ka, kd=m.kd, ks=m.ks, alpha=m.shininess,
+                        ambient=AMBIENT, lights=lights)
+    faces_seen = np.unique(frame.face[frame.face >= 0])
+    assert len(faces_seen) > 100
+    for face_id in faces_seen:
+        colours = frame.color[frame.face == face_id]
+        assert (colours == colours[0]).all(), f"triangle {face_id} is not one colour"
+    first = {f: frame.color[frame.face == f][0] for f in faces_seen}
+    got = np.array([first[f] for f in faces_seen])
+    assert np.abs(got - expected[faces_seen]).max() <= 1e-5
+
+
+def test_gouraud_at_a_vertex_on_a_pixel_centre_equals_the_vertex_equation(gl_engine):
+    # 65x65: the view axis meets the image at (32.5, 32.5), the centre of pixel (32, 32).
+    size = (65, 65)
+    ring = [(np.cos(a), np.sin(a), -0.3) for a in np.linspace(0, 2 * np.pi, 7)[:-1]]
+    positions = np.array([(0.0, 0.0, 0.0), *ring])
+    faces = [[0, 1 + i, 1 + (i + 1) % 6] for i in range(6)]
+    normals = unit(np.array([(0.2, 0.1, 1.0), *[(x, y, 0.6) for x, y, _ in ring]]))
+    mesh = prepared_mesh(positions, faces, normals)
+    camera = Camera(eye=(0.0, 0.0, 2.0), target=(0, 0, 0), up=(0, 1, 0), fov_y=50)
+    light = LIGHTS["point"]
+    prepared = array_scene([(mesh, SHINY)], lights=[light], camera=camera, size=size,
+                           ambient=AMBIENT)
+    uniforms = frame_uniforms(prepared)
+    frame = gl_engine.render(prepared, uniforms, "gouraud")
+    view = uniforms.view
+    centre_view = (view @ np.r_[positions[0], 1])[:3]
+    m = SHINY
+    expected = equation(centre_view[None], unit(view[:3, :3] @ normals[0])[None], ka=m.ka,
+                        kd=m.kd, ks=m.ks, alpha=m.shininess, ambient=AMBIENT,
+                        lights=[("point", (view @ np.r_[light.position, 1])[:3], light.diffuse,
+                                 light.specular)])[0]
+    row, col = 65 - 1 - 32, 32  # row 0 is the top
+    assert frame.face[row, col] >= 0
+    assert np.abs(frame.color[row, col] - expected).max() <= 1e-5
+
+
+def test_phong_catches_a_highlight_inside_a_large_triangle_that_gouraud_misses(gl_engine):
+    light = LIGHTS["directional"]
+    prepared = triangle_scene(light)
+    uniforms = frame_uniforms(prepared)
+    phong = gl_engine.render(prepared, uniforms, "phong")
+    gouraud = gl_engine.render(prepared, uniforms, "gouraud")
+    covered = phong.face == 0
+    # The highlight's peak (R = V) lies inside the triangle: Phong reaches the full
+    # ka·ia + kd·i_d(L·N) + ks·i_s there; Gouraud only interpolates the dim vertex colours.
+    peak_phong = phong.color[covered].sum(axis=1).max()
+    peak_gouraud = gouraud.color[covered].sum(axis=1).max()
+    vertex_sum = expected_image(prepared, light, "gouraud")[covered].sum(axis=1).max()
+    assert peak_phong > peak_gouraud + 1.0, (peak_phong, peak_gouraud)
+    assert peak_gouraud <= vertex_sum + 1e-5  # never brighter than its brightest vertex
+    row, col = np.unravel_index(np.argmax(np.where(covered, phong.color.sum(axis=2), 0)),
+                                covered.shape)
+    assert 10 < row < SIZE[1] - 10 and 10 < col < SIZE[0] - 10, "the peak is inside"
+
+
+def test_changing_only_the_mode_changes_no_coverage_and_no_depth(gl_engine):
+    prepared = sphere_scene()
+    uniforms = frame_uniforms(prepared)
+    frames = [gl_engine.render(prepared, uniforms, mode) for mode in MODE_NAMES]
+    for frame in frames[1:]:
+        np.testing.assert_array_equal(frame.face, frames[0].face)
+        np.testing.assert_array_equal(frame.depth, frames[0].depth)
+    assert len({f.color.tobytes() for f in frames}) == 3  # ... but the shading differs
+
+
+@pytest.mark.parametrize("mode", MODE_NAMES)
+def test_every_program_compiles_and_renders_finite_for_any_light_counts(gl_engine, mode):
+    from app.shading import specialise
+
+    counts = [0, 1, 3]
+    compiled = 0
+    for n_point in counts:
+        for n_dir in counts:
+            lights = ([point((1.0 + i, 2.0, 2.0 - i)) for i in range(n_point)]
+                      + [directional((0.2 * i - 0.3, 1.0, 0.5)) for i in range(n_dir)])
+            for two_sided in (False, True):
+                for form in ("stable", "naive"):
+                    prepared = sphere_scene(mode, two_sided, lights, size=(32, 32), specular=form)
+                    uniforms = frame_uniforms(prepared)
+                    spec = specialise(prepared.scene)
+                    assert (spec.point_lights, spec.dir_lights) == (n_point, n_dir)
+                    frame = gl_engine.render(prepared, uniforms, mode)
+                    assert np.isfinite(frame.color).all() and np.isfinite(frame.depth).all()
+                    assert (frame.face >= 0).any()
+                    compiled += 1
+    assert len(gl_engine.renderer.programs) == compiled  # one program per specialisation
