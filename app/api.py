@@ -65,8 +65,11 @@ def engine(name: str = "gl"):
 
 
 def render(scene: Scene | PreparedScene, mode: str | None = None, size=None, *,
-           engine_name: str = "gl", samples: int = 0, camera=None) -> Frame:
-    """Render one mode of a scene into a Frame (colour, depth, face ids, 8-bit image)."""
+           engine_name: str = "gl", samples: int = 0, camera=None,
+           analysis: bool = True) -> Frame:
+    """Render one mode of a scene into a Frame (colour, depth, face ids, 8-bit image).
+
+    analysis=False (GL only) renders just the 8-bit image, the cheaper path PNG output uses."""
     prepared = scene if isinstance(scene, PreparedScene) else prepare(scene)
     mode = mode or prepared.scene.render.mode
     if mode not in MODE_NAMES:
@@ -74,5 +77,5 @@ def render(scene: Scene | PreparedScene, mode: str | None = None, size=None, *,
     uniforms = frame_uniforms(prepared, camera, size)
     eng = engine(engine_name)
     if engine_name == "gl":
-        return eng.render(prepared, uniforms, mode, samples=samples)
+        return eng.render(prepared, uniforms, mode, samples=samples, analysis=analysis)
     return eng.render(prepared, uniforms, mode)

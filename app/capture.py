@@ -67,16 +67,19 @@ def triptych(frames: list[Frame], labels: list[str]) -> np.ndarray:
     return np.asarray(canvas)
 
 
-def render_modes(path, modes: list[str | None], size, engine_name: str, samples: int):
-    """Load, prepare and render each mode (None: the scene's own); every frame checked finite."""
+def render_modes(path, modes: list[str | None], size, engine_name: str, samples: int,
+                 analysis: bool = True):
+    """Load, prepare and render each mode (None: the scene's own). Analysis frames (float
+    colour, depth, ids) are checked finite; analysis=False renders only GL's 8-bit image."""
     scene = api.load(path)
     if size is not None:
         scene = replace(scene, render=replace(scene.render, size=tuple(size)))
     prepared = api.prepare(scene)
-    frames = [api.render(prepared, mode, engine_name=engine_name, samples=samples)
-              for mode in modes]
+    frames = [api.render(prepared, mode, engine_name=engine_name, samples=samples,
+                         analysis=analysis) for mode in modes]
     for frame in frames:
-        assert_finite(frame)
+        if frame.color is not None:
+            assert_finite(frame)
     return prepared, frames
 
 
@@ -108,7 +111,10 @@ def render_main(args) -> int:
     if args.engine == "numpy" and args.samples:
         raise ShadelabError("--samples needs --engine gl (the reference renders no MSAA)")
     modes = list(MODE_NAMES) if args.mode == "all" else [args.mode]
-    prepared, frames = render_modes(args.path, modes, args.size, args.engine, args.samples)
+    # A PNG needs only GL's 8-bit image: the lean target skips the float, id and depth reads.
+    analysis = out.suffix.lower() != ".png"
+    prepared, frames = render_modes(args.path, modes, args.size, args.engine, args.samples,
+                                    analysis)
     write_frames(out, prepared, frames, args.engine)
     w, h = frames[0].size
     print(f"shadelab: wrote {out} ({w}x{h}, {', '.join(f.mode for f in frames)}, "

@@ -21,7 +21,7 @@ def demo_main(args) -> int:
     from app.shading import MODE_NAMES
 
     out = check_output_path(args.output, kinds=(".png",))
-    prepared, frames = render_modes(None, list(MODE_NAMES), None, "gl", 0)
+    prepared, frames = render_modes(None, list(MODE_NAMES), None, "gl", 0, analysis=False)
     write_frames(out, prepared, frames, "gl")
     print(f"shadelab: no display, so no viewer; wrote the flat | Gouraud | Phong triptych of "
           f"the default scene to {out}", file=sys.stderr)

@@ -13,17 +13,18 @@ import numpy as np
 
 @dataclass
 class Frame:
-    color: np.ndarray  # (H, W, 3) float32, unclamped intensities
-    depth: np.ndarray  # (H, W) float32 window depth, 1.0 where nothing was drawn
-    face: np.ndarray  # (H, W) int32 prepared-triangle index, -1 where nothing was drawn
+    color: np.ndarray | None  # (H, W, 3) float32, unclamped intensities
+    depth: np.ndarray | None  # (H, W) float32 window depth, 1.0 where nothing was drawn
+    face: np.ndarray | None  # (H, W) int32 prepared-triangle index, -1 where nothing drawn
     color8: np.ndarray  # (H, W, 3) uint8, the 8-bit image (GL's own unorm conversion)
+    # color, depth and face are None for an 8-bit-only render (GLEngine analysis=False)
     mode: str
     engine: str  # "gl" or "numpy"
     info: dict = field(default_factory=dict)  # renderer string, timings, ...
 
     @property
     def size(self) -> tuple[int, int]:
-        return self.color.shape[1], self.color.shape[0]
+        return self.color8.shape[1], self.color8.shape[0]
 
     @property
     def covered(self) -> np.ndarray:
@@ -42,6 +43,8 @@ def assert_finite(frame: Frame) -> None:
     """Every float readback must be finite: llvmpipe's clamp(NaN) is 0, so NaN hides in 8-bit."""
     for name in ("color", "depth"):
         values = getattr(frame, name)
+        if values is None:
+            raise AssertionError(f"the {frame.mode} frame has no float {name} to check")
         bad = np.count_nonzero(~np.isfinite(values))
         if bad:
             raise AssertionError(f"{bad} non-finite values in the {frame.engine} {frame.mode} "

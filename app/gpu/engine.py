@@ -18,18 +18,18 @@ class GLEngine:
         self._targets: dict[tuple, OffscreenTarget] = {}
         self.renderer_string = renderer_string(self.ctx)
 
-    def target(self, size, samples: int = 0) -> OffscreenTarget:
-        key = (tuple(size), samples)
+    def target(self, size, samples: int = 0, analysis: bool = True) -> OffscreenTarget:
+        key = (tuple(size), samples, analysis)
         if key not in self._targets:
-            self._targets[key] = OffscreenTarget(self.ctx, size, samples)
+            self._targets[key] = OffscreenTarget(self.ctx, size, samples, analysis)
         return self._targets[key]
 
     def draw(self, prepared: PreparedScene, uniforms: FrameUniforms, mode: str,
-             samples: int = 0, general: bool = False) -> OffscreenTarget:
+             samples: int = 0, general: bool = False, analysis: bool = True) -> OffscreenTarget:
         """Draw into the offscreen target for this size (no readback): benchmarks use this."""
         if self.renderer.prepared is not prepared:
             self.renderer.set_scene(prepared)
-        target = self.target(uniforms.size, samples)
+        target = self.target(uniforms.size, samples, analysis)
         target.clear(prepared.scene.render.background)
         self.renderer.draw(target.fbo, uniforms, mode, clear=False, general=general)
         if samples:  # colour multisampled; ids and depth from the single-sample pass above
@@ -37,8 +37,9 @@ class GLEngine:
         return target
 
     def render(self, prepared: PreparedScene, uniforms: FrameUniforms, mode: str,
-               samples: int = 0) -> Frame:
-        arrays = self.draw(prepared, uniforms, mode, samples).read()
+               samples: int = 0, analysis: bool = True) -> Frame:
+        """analysis=False renders and reads only the 8-bit image (color, depth, face None)."""
+        arrays = self.draw(prepared, uniforms, mode, samples, analysis=analysis).read()
         error = self.ctx.error
         if error != "GL_NO_ERROR":
             raise RuntimeError(f"OpenGL error after rendering: {error}")

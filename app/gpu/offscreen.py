@@ -48,61 +48,84 @@ def renderer_string(ctx) -> str:
 
 
 class OffscreenTarget:
-    """Colour (float32 and GL's 8-bit), face id and depth attachments of one size.
+    """Render targets of one size, in GL orientation; read() flips to row 0 at the top.
 
-    With samples > 0 the colour is rendered multisampled and resolved; face ids and depth
-    then come from a second, single-sample pass (integer ids cannot be averaged).
+    analysis=True: float32 colour (location 0), face id (1), GL's 8-bit colour (2) and a depth
+    texture. analysis=False: the 8-bit colour alone (location 0) and a depth renderbuffer,
+    the lean target for PNG output and timing. With samples > 0 the colour is also rendered
+    multisampled and resolved; face ids and depth come from the single-sample pass (integer
+    ids cannot be averaged).
     """
 
-    def __init__(self, ctx, size: tuple[int, int], samples: int = 0):
-        self.ctx = ctx
-        self.size = tuple(size)
-        self.samples = samples
-        self.color = ctx.texture(self.size, 4, dtype="f4")
-        self.face = ctx.texture(self.size, 1, dtype="i4")
-        self.color8 = ctx.texture(self.size, 4)
-        self.depth = ctx.depth_texture(self.size)
-        self.fbo = ctx.framebuffer([self.color, self.face, self.color8], self.depth)
-        self._no_face = np.full(self.size[0] * self.size[1], -1, np.int32).tobytes()
+    def __init__(self, ctx, size: tuple[int, int], samples: int = 0, analysis: bool = True):
+        self.ctx, self.size, self.samples, self.analysis = ctx, tuple(size), samples, analysis
+        self._owned: list = []
+        own = self._own
+        size = self.size
+        self.color8 = own(ctx.texture(size, 4))
+        if analysis:
+            self.color = own(ctx.texture(size, 4, dtype="f4"))
+            self.face = own(ctx.texture(size, 1, dtype="i4"))
+            self.depth = own(ctx.depth_texture(size))
+            self.fbo = own(ctx.framebuffer([self.color, self.face, self.color8], self.depth))
+            self._no_face = np.full(size[0] * size[1], -1, np.int32).tobytes()
+        else:
+            self.color = self.face = self.depth = None
+            self.fbo = own(ctx.framebuffer([self.color8], own(ctx.depth_renderbuffer(size))))
         self.msaa_fbo = None
-        self.resolved_fbo = None
+        self._resolves: list[tuple] = []  # (multisampled view, single-sample destination)
         if samples:
-            self._msaa = [ctx.renderbuffer(self.size, 4, samples=samples, dtype="f4"),
-                          ctx.renderbuffer(self.size, 4, samples=samples)]
-            self._msaa_depth = ctx.depth_renderbuffer(self.size, samples=samples)
-            # location 1 (face id) is left unattached in the multisampled pass
-            self.msaa_fbo = ctx.framebuffer(self._msaa, self._msaa_depth)
-            self._resolved = [ctx.texture(self.size, 4, dtype="f4"), ctx.texture(self.size, 4)]
-            self.resolved_fbo = ctx.framebuffer(self._resolved)
+            formats = ["f4", "i4", "f1"] if analysis else ["f1"]
+            buffers = [own(ctx.renderbuffer(size, 1 if dtype == "i4" else 4, samples=samples,
+                                            dtype=dtype)) for dtype in formats]
+            self.msaa_fbo = own(ctx.framebuffer(
+                buffers, own(ctx.depth_renderbuffer(size, samples=samples))))
+            self.resolved_color8 = own(ctx.texture(size, 4))
+            pairs = [(buffers[-1], self.resolved_color8)]
+            if analysis:
+                self.resolved_color = own(ctx.texture(size, 4, dtype="f4"))
+                pairs.append((buffers[0], self.resolved_color))
+            # one attachment per blit: the face-id buffer is never resolved
+            self._resolves = [(own(ctx.framebuffer([src])), own(ctx.framebuffer([dst])))
+                              for src, dst in pairs]
+
+    def _own(self, obj):
+        self._owned.append(obj)
+        return obj
 
     def clear(self, background) -> None:
         self.fbo.clear(*background, 1.0, depth=1.0)
-        self.face.write(self._no_face)  # glClear on an integer attachment is undefined
+        if self.analysis:
+            self.face.write(self._no_face)  # glClear on an integer attachment is undefined
         if self.msaa_fbo is not None:
             self.msaa_fbo.clear(*background, 1.0, depth=1.0)
 
-    def read(self) -> dict[str, np.ndarray]:
-        """color (H,W,3) f32, color8 (H,W,3) u8, face (H,W) i32, depth (H,W) f32; row 0 top."""
+    def read(self) -> dict[str, np.ndarray | None]:
+        """color8 (H,W,3) u8; with analysis also color (H,W,3) f32, face (H,W) i32 and
+        depth (H,W) f32; row 0 at the top."""
         w, h = self.size
+        color8_tex, color_tex = self.color8, self.color
         if self.msaa_fbo is not None:
-            self.ctx.copy_framebuffer(self.resolved_fbo, self.msaa_fbo)
-            color_tex, color8_tex = self._resolved
-        else:
-            color_tex, color8_tex = self.color, self.color8
-        color = np.frombuffer(color_tex.read(), np.float32).reshape(h, w, 4)[..., :3]
-        color8 = np.frombuffer(color8_tex.read(), np.uint8).reshape(h, w, 4)[..., :3]
-        face = np.frombuffer(self.face.read(), np.int32).reshape(h, w)
-        depth = np.frombuffer(self.depth.read(), np.float32).reshape(h, w)
-        flip = np.flipud  # GL row 0 is the bottom row
-        return {"color": flip(color).copy(), "color8": flip(color8).copy(),
-                "face": flip(face).copy(), "depth": flip(depth).copy()}
+            for src, dst in self._resolves:
+                self.ctx.copy_framebuffer(dst, src)
+            color8_tex = self.resolved_color8
+            color_tex = getattr(self, "resolved_color", None)
+
+        def image(texture, dtype, components):
+            data = np.frombuffer(texture.read(), dtype).reshape(h, w, -1)[..., :components]
+            return np.flipud(data if components > 1 else data[..., 0]).copy()  # GL row 0: bottom
+
+        out = {"color8": image(color8_tex, np.uint8, 3),
+               "color": None, "face": None, "depth": None}
+        if self.analysis:
+            out.update(color=image(color_tex, np.float32, 3), face=image(self.face, np.int32, 1),
+                       depth=image(self.depth, np.float32, 1))
+        return out
 
     def release(self) -> None:
         # moderngl re-binds its current framebuffer around later calls; binding a deleted
         # one is GL_INVALID_OPERATION, so park the context on a live framebuffer first.
         parking_framebuffer(self.ctx).use()
-        for obj in (self.fbo, self.color, self.face, self.color8, self.depth,
-                    self.msaa_fbo, self.resolved_fbo, *getattr(self, "_msaa", ()),
-                    getattr(self, "_msaa_depth", None), *getattr(self, "_resolved", ())):
-            if obj is not None:
-                obj.release()
+        for obj in reversed(self._owned):
+            obj.release()
+        self._owned.clear()

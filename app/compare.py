@@ -1,0 +1,181 @@
+"""GPU against the NumPy reference: agreement statistics, tolerances, heat maps; ``shadelab compare``.
+
+Tolerances (derived in docs/numerics.md, measured on llvmpipe):
+- face ids: equal on every pixel of unclipped geometry; x/y/near clipping re-snaps new
+  vertices, so a few pixels along clipped edges may differ: at most FACE_MISMATCH_SHARE of the
+  covered pixels (and FACE_MISMATCH_MIN pixels) before compare fails;
+- colour (float32 targets), per pixel: ATTRIBUTE_ABS·(1 + |I|) for the interpolated inputs
+  (gl-conformance.md §1.4: perspective attributes to ~1e-4, typical 1e-6), plus the specular
+  term's relative error: the form's own (stable ≤ 1e-4, naive ≈ 1.2e-6·α: §2.3) and 2·α·ε for a
+  normal error ε = NORMAL_EPS (d(R·V) ≈ 2ε, and d spec / spec = α·d(R·V)); I bounds the
+  specular part, so the relative terms scale |I|;
+- 8-bit: at least 99.99 % of channels equal and none more than 1 LSB apart.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from app.frame import Frame
+
+ATTRIBUTE_ABS = 2e-4
+NORMAL_EPS = 1e-5
+STABLE_REL = 1e-4
+NAIVE_REL_PER_ALPHA = 1.2e-6
+FACE_MISMATCH_SHARE = 1e-3
+FACE_MISMATCH_MIN = 16
+EQUAL8_SHARE = 0.9999
+MAX_LSB = 1
+
+
+@dataclass
+class Agreement:
+    mode: str
+    covered: int  # pixels covered in the GPU frame
+    covered_reference: int
+    face_mismatch: int  # pixels whose face id differs (coverage included)
+    agreeing: int  # covered pixels with equal face ids
+    max_error: float  # float32 colour, over agreeing pixels
+    rms_error: float
+    p999_error: float
+    over_tolerance: int  # agreeing pixels beyond the per-pixel colour tolerance
+    worst_ratio: float  # max of error / tolerance
+    equal8_share: float  # share of equal 8-bit channels over agreeing pixels
+    max_lsb: int
+    nonfinite_gl: int
+    nonfinite_reference: int
+    depth_max_error: float
+
+    def failures(self) -> list[str]:
+        allowed = max(FACE_MISMATCH_MIN, FACE_MISMATCH_SHARE * max(self.covered, 1))
+        out = []
+        if self.nonfinite_gl or self.nonfinite_reference:
+            out.append(f"non-finite values (gl {self.nonfinite_gl}, reference "
+                       f"{self.nonfinite_reference})")
+        if self.face_mismatch > allowed:
+            out.append(f"{self.face_mismatch} face-id mismatches (allowed {allowed:.0f})")
+        if self.over_tolerance:
+            out.append(f"{self.over_tolerance} pixels beyond the colour tolerance (worst "
+                       f"{self.worst_ratio:.2f}x)")
+        if self.equal8_share < EQUAL8_SHARE:
+            out.append(f"8-bit equal on {self.equal8_share:.4%} of channels (need "
+                       f"{EQUAL8_SHARE:.2%})")
+        if self.max_lsb > MAX_LSB:
+            out.append(f"8-bit difference of {self.max_lsb} LSB (allowed {MAX_LSB})")
+        return out
+
+
+def colour_tolerance(reference_color: np.ndarray, shininess: np.ndarray, form: str) -> np.ndarray:
+    """Per-pixel absolute tolerance (see the module docstring); shininess is per pixel."""
+    magnitude = np.abs(reference_color).max(axis=-1)
+    form_rel = STABLE_REL if form == "stable" else NAIVE_REL_PER_ALPHA * shininess
+    return ATTRIBUTE_ABS * (1 + magnitude) + (form_rel + 2 * shininess * NORMAL_EPS) * magnitude
+
+
+def shininess_image(prepared, face: np.ndarray) -> np.ndarray:
+    """alpha of the object each pixel's face belongs to (0 where none)."""
+    offsets = np.array([obj.face_offset for obj in prepared.objects])
+    alphas = np.array([obj.spec.material.shininess for obj in prepared.objects], np.float64)
+    index = np.clip(np.searchsorted(offsets, face, side="right") - 1, 0, len(offsets) - 1)
+    return np.where(face >= 0, alphas[index], 0.0)
+
+
+def agreement(gl: Frame, ref: Frame, prepared) -> tuple[Agreement, np.ndarray]:
+    """Statistics and the per-pixel colour error image (NaN where faces disagree)."""
+    covered = gl.face >= 0
+    agree = covered & (gl.face == ref.face)
+    error = np.abs(gl.color.astype(np.float64) - ref.color.astype(np.float64)).max(axis=-1)
+    tolerance = colour_tolerance(ref.color, shininess_image(prepared, ref.face),
+                                 prepared.scene.render.specular)
+    e = error[agree]
+    ratio = (error / tolerance)[agree]
+    d8 = np.abs(gl.color8.astype(np.int16) - ref.color8.astype(np.int16))[agree]
+    stats = Agreement(
+        mode=gl.mode,
+        covered=int(covered.sum()), covered_reference=int((ref.face >= 0).sum()),
+        face_mismatch=int((gl.face != ref.face).sum()), agreeing=int(agree.sum()),
+        max_error=float(e.max()) if e.size else 0.0,
+        rms_error=float(np.sqrt(np.mean(e ** 2))) if e.size else 0.0,
+        p999_error=float(np.percentile(e, 99.9)) if e.size else 0.0,
+        over_tolerance=int((ratio > 1).sum()),
+        worst_ratio=float(ratio.max()) if ratio.size else 0.0,
+        equal8_share=float(np.mean(d8 == 0)) if d8.size else 1.0,
+        max_lsb=int(d8.max()) if d8.size else 0,
+        nonfinite_gl=int((~np.isfinite(gl.color)).sum() + (~np.isfinite(gl.depth)).sum()),
+        nonfinite_reference=int((~np.isfinite(ref.color)).sum()
+                                + (~np.isfinite(ref.depth)).sum()),
+        depth_max_error=float(np.abs(gl.depth - ref.depth)[agree].max()) if agree.any() else 0.0,
+    )
+    return stats, np.where(agree, error, np.nan)
+
+
+def heat_map(error: np.ndarray, face_mismatch: np.ndarray) -> np.ndarray:
+    """RGB: log10 error from 1e-8 (dark) to 1e-3 (bright), face-id mismatches in magenta."""
+    from matplotlib import colormaps
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        level = (np.log10(np.maximum(error, 1e-8)) + 8) / 5
+    rgb = colormaps["inferno"](np.clip(np.nan_to_num(level, nan=0.0), 0, 1))[..., :3]
+    rgb[np.isnan(error)] = 0.08
+    rgb[face_mismatch] = (1.0, 0.0, 1.0)
+    return (rgb * 255).round().astype(np.uint8)
+
+
+def _table(results: list[Agreement]) -> str:
+    rows = [("mode", "covered", "face ≠", "max err", "rms err", "p99.9 err", "8-bit =",
+             "max LSB", "non-finite", "verdict")]
+    for r in results:
+        failures = r.failures()
+        rows.append((r.mode, str(r.covered), str(r.face_mismatch), f"{r.max_error:.2e}",
+                     f"{r.rms_error:.2e}", f"{r.p999_error:.2e}", f"{r.equal8_share:.4%}",
+                     str(r.max_lsb), str(r.nonfinite_gl + r.nonfinite_reference),
+                     "ok" if not failures else "FAIL: " + "; ".join(failures)))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]) - 1)]
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=False))
+                     + "  " + row[-1] for row in rows)
+
+
+def compare_main(args) -> int:
+    from app import api
+    from app.frame import assert_finite
+    from app.io import write_png
+    from app.shading import MODE_NAMES
+    from app.uniforms import frame_uniforms
+
+    scene = api.load(args.path)
+    if args.size is not None:
+        scene = replace(scene, render=replace(scene.render, size=tuple(args.size)))
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    prepared = api.prepare(scene)
+    uniforms = frame_uniforms(prepared)
+    gl_engine, ref_engine = api.engine("gl"), api.engine("numpy")
+    modes = list(MODE_NAMES) if args.mode == "all" else [args.mode]
+    results = []
+    for mode in modes:
+        gl = gl_engine.render(prepared, uniforms, mode)
+        ref = ref_engine.render(prepared, uniforms, mode)
+        assert_finite(ref)  # the reference must never produce NaN: that is a bug
+        stats, error = agreement(gl, ref, prepared)
+        results.append(stats)
+        if out is not None:
+            write_png(out / f"{mode}-error.png", heat_map(error, gl.face != ref.face))
+    failed = any(r.failures() for r in results)
+    if args.json:
+        print(json.dumps({"scene": scene.source, "size": list(uniforms.size),
+                          "renderer": gl_engine.renderer_string,
+                          "results": [{**asdict(r), "failures": r.failures()} for r in results],
+                          "ok": not failed}, indent=2))
+    else:
+        print(f"{scene.source}  {uniforms.size[0]}x{uniforms.size[1]}  "
+              f"GL: {gl_engine.renderer_string}")
+        print(_table(results))
+    if failed:
+        print("shadelab: compare: tolerances exceeded", file=sys.stderr)
+    return 1 if failed else 0

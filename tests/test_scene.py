@@ -1,0 +1,133 @@
+"""Scene files: every key validated (type, range, unknown keys); bad ones fail cleanly (issue 2)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from app.errors import ShadelabError
+from app.resources import scenes_dir
+from app.scene import load_scene, parse_scene
+from tests.cli_util import assert_clean_error, run_cli
+
+GOOD = """
+[camera]
+eye = [0, 1, 4]
+target = [0, 0, 0]
+fov_y = 40
+
+[render]
+size = [64, 48]
+mode = "gouraud"
+
+[ambient]
+intensity = [0.2, 0.2, 0.2]
+
+[[light]]
+kind = "point"
+position = [2, 3, 4]
+
+[[light]]
+kind = "directional"
+direction = [0, 2, 0]
+diffuse = 0.5
+
+[[object]]
+mesh = "mesh.obj"
+scale = 2
+crease_angle = 45
+[object.material]
+ks = [0.1, 0.2, 0.3]
+shininess = 12
+"""
+
+
+def write(tmp_path, text, name="scene.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_a_good_scene_loads_with_defaults_and_paths_relative_to_the_file(tmp_path):
+    scene = load_scene(write(tmp_path, GOOD))
+    assert scene.render.size == (64, 48) and scene.render.mode == "gouraud"
+    assert scene.objects[0].mesh == str(tmp_path / "mesh.obj")
+    assert scene.objects[0].scale == (2.0, 2.0, 2.0)
+    assert scene.lights[1].direction == (0.0, 1.0, 0.0)  # normalised
+    assert scene.lights[1].diffuse == (0.5, 0.5, 0.5)
+    assert scene.objects[0].material.shininess == 12.0
+    assert scene.objects[0].normals == "file" and scene.render.two_sided is False
+
+
+@pytest.mark.parametrize("path", sorted(scenes_dir().glob("*.toml")), ids=lambda p: p.name)
+def test_bundled_scenes_load(path):
+    scene = load_scene(path)
+    assert scene.objects
+
+
+BAD = [
+    ("[camera\neye = [0, 0, 1]", "TOML syntax error"),
+    (GOOD.replace("fov_y = 40", "fov_y = 40\nzoom = 2"), "unknown key 'zoom'"),
+    (GOOD.replace("[ambient]", "[ambiant]"), "unknown table or key 'ambiant'"),
+    (GOOD.replace('mode = "gouraud"', 'mode = "blinn"'), "[render] mode: must be one of"),
+    (GOOD.replace("eye = [0, 1, 4]", 'eye = "here"'), "[camera] eye: expected a list of 3"),
+    (GOOD.replace("eye = [0, 1, 4]", "eye = [0, 1]"), "[camera] eye: expected a list of 3"),
+    (GOOD.replace("eye = [0, 1, 4]", "eye = [0, true, 4]"), "eye[1]: expected a number"),
+    (GOOD.replace("fov_y = 40", "fov_y = 180"), "fov_y: must be in (0, 180)"),
+    (GOOD.replace("fov_y = 40", "fov_y = 0"), "fov_y: must be in (0, 180)"),
+    (GOOD.replace("fov_y = 40", "fov_y = nan"), "fov_y: must be a finite number"),
+    (GOOD.replace("fov_y = 40", "fov_y = inf"), "fov_y: must be a finite number"),
+    (GOOD.replace("size = [64, 48]", "size = [0, 48]"), "size[0]: must be between 1"),
+    (GOOD.replace("size = [64, 48]", "size = [-5, 48]"), "size[0]: must be between 1"),
+    (GOOD.replace("size = [64, 48]", "size = [64.5, 48]"), "size[0]: expected an integer"),
+    (GOOD.replace("ks = [0.1, 0.2, 0.3]", "ks = [-0.1, 0.2, 0.3]"), "ks[0]: must be in [0,"),
+    (GOOD.replace("shininess = 12", "shininess = -1"), "shininess: must be in [0,"),
+    (GOOD.replace("shininess = 12", 'shininess = "high"'), "shininess: expected a number"),
+    (GOOD.replace("eye = [0, 1, 4]", "eye = [0, 0, 0]"), "eye and target are the same point"),
+    (GOOD.replace("eye = [0, 1, 4]", "eye = [0, 5, 0]"), "up is parallel to the view"),
+    (GOOD.replace('kind = "point"', 'kind = "spot"'), "kind: must be one of point"),
+    (GOOD.replace("position = [2, 3, 4]", ""), "[[light]] #1 position: missing required key"),
+    (GOOD.replace("direction = [0, 2, 0]", "direction = [0, 0, 0]"), "must not be the zero"),
+    (GOOD.replace('mesh = "mesh.obj"', "mesh = 3"), "mesh: expected a path"),
+    (GOOD.replace("scale = 2", "scale = 0"), "scale: components must be non-zero"),
+    (GOOD.replace("crease_angle = 45", "crease_angle = 200"), "crease_angle: must be in [0,"),
+    (GOOD.replace('[[object]]\nmesh = "mesh.obj"', "[[object]]"), "mesh: missing required key"),
+    (GOOD.replace("eye = [0, 1, 4]", "eye = [0, 1e300, 4]"), "eye[1]: must be in"),
+    ("[render]\nsize = [4, 4]", "missing [camera] table"),
+    (GOOD.split("[[object]]")[0], "a scene needs at least one object"),
+]
+
+
+@pytest.mark.parametrize("text,message", BAD, ids=[m for _, m in BAD])
+def test_bad_scenes_raise_one_clear_error_naming_file_and_key(tmp_path, text, message):
+    path = write(tmp_path, text)
+    with pytest.raises(ShadelabError) as info:
+        load_scene(path)
+    assert message in str(info.value)
+    assert str(info.value).startswith(f"{path}: ")
+
+
+@pytest.mark.parametrize("text,message", BAD[::4], ids=[m for _, m in BAD[::4]])
+def test_bad_scenes_through_the_cli(tmp_path, text, message):
+    path = write(tmp_path, text)
+    result = run_cli("render", path, "-o", tmp_path / "out.png")
+    assert_clean_error(result, str(path), message)
+    assert not (tmp_path / "out.png").exists()
+
+
+def test_missing_scene_file_and_not_utf8(tmp_path):
+    assert_clean_error(run_cli("render", tmp_path / "nope.toml", "-o", tmp_path / "o.png"),
+                       "nope.toml", "no such file")
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes(b"[camera]\neye = [0, 0, 1] # caf\xe9\n")
+    assert_clean_error(run_cli("render", bad, "-o", tmp_path / "o.png"), "not UTF-8")
+
+
+def test_parse_scene_rejects_non_table_sections():
+    with pytest.raises(ShadelabError, match=r"\[camera\]: expected a table"):
+        parse_scene({"camera": 3, "object": [{"mesh": "builtin:cube"}]})
+    with pytest.raises(ShadelabError, match="light: expected an array"):
+        parse_scene({"camera": {"eye": [0, 0, 1]}, "light": 1, "object": [{"mesh": "x"}]})
+    assert math.isclose(parse_scene({"camera": {"eye": [0, 0, 1]},
+                                     "object": [{"mesh": "builtin:cube"}]}).camera.fov_y, 45)
