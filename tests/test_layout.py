@@ -237,15 +237,17 @@ CLOSED_REAL = ["bunny.off", "bunny.ply", "spot_triangulated.obj"]
 OTHER_REAL = ["fandisk.obj", "cycloidal.ply", "teapot.obj", "suzanne.obj", "Spider_binary.stl"]
 
 
-def load_real(shared_meshes, name) -> PreparedMesh:
-    # trimesh's default processing merges duplicate vertices, as prepare_mesh's weld does.
+def load_real(shared_meshes, name):
+    """(PreparedMesh, watertight) welded by position across UV and normal seams, as
+    prepare_mesh welds (Spot is closed only once its UV seams are merged)."""
     shape = trimesh.load(shared_meshes / name, force="mesh")
-    return make_prepared(shape.vertices, shape.faces, name)
+    shape.merge_vertices(merge_tex=True, merge_norm=True)
+    return make_prepared(shape.vertices, shape.faces, name), shape.is_watertight
 
 
 @pytest.mark.parametrize("name", CLOSED_REAL + OTHER_REAL)
 def test_real_mesh_invariants_and_optimal_count(shared_meshes, name):
-    mesh = load_real(shared_meshes, name)
+    mesh, _ = load_real(shared_meshes, name)
     layout = build_layout(mesh)
     check_invariants(mesh, layout)
     assert_optimal(mesh, layout)
@@ -253,9 +255,12 @@ def test_real_mesh_invariants_and_optimal_count(shared_meshes, name):
 
 @pytest.mark.parametrize("name", CLOSED_REAL)
 def test_real_mesh_meets_the_target(shared_meshes, name):
-    mesh = load_real(shared_meshes, name)
+    mesh, watertight = load_real(shared_meshes, name)
     layout = build_layout(mesh)
-    assert layout.vertex_count <= TARGET_RATIO * max(len(mesh.positions), len(mesh.faces))
+    minimum = max(len(mesh.positions), len(mesh.faces))
+    assert layout.vertex_count <= TARGET_RATIO * minimum
+    if watertight:  # Hall's argument (test_closed_builtins_reach_the_minimum): exactly F
+        assert layout.vertex_count == minimum
 
 
 # --- random meshes ---------------------------------------------------------------------------

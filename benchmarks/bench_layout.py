@@ -1,0 +1,135 @@
+"""Provoking-vertex layout: vertex count against max(V, F) and 3F, and its time, per mesh.
+
+    python benchmarks/bench_layout.py [--repeats N]
+
+Per mesh: V, F, layout vertex count, its ratio to max(V, F), the triangle-soup count 3F,
+whether the count is optimal (scipy's Hopcroft-Karp maximum matching as the oracle), the
+first call's time and the median of the warm repeats. Then, side by side on the 1.3M-face
+icosphere: trimesh's vertex_normals against the layout (and against prepare_mesh + layout
+where app.meshes is implemented), for the issue's "within 2x of vertex_normals" target.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import maximum_bipartite_matching
+
+from app.layout import build_layout
+from app.meshes import MeshData, PreparedMesh
+
+SHARED_MESHES = Path(__file__).resolve().parents[2] / "shared" / "meshes"
+REAL_MESHES = ["bunny.off", "bunny.ply", "spot_triangulated.obj"]
+
+
+def timed(run, repeats: int) -> tuple[float, float, object]:
+    """(first call, median of `repeats` further calls) in seconds, and the last result."""
+    start = time.perf_counter()
+    result = run()
+    first = time.perf_counter() - start
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = run()
+        times.append(time.perf_counter() - start)
+    return first, statistics.median(times), result
+
+
+def arrays_prepared(shape: trimesh.Trimesh, name: str) -> PreparedMesh:
+    """A PreparedMesh from a trimesh (merged vertices, trimesh's vertex normals)."""
+    positions = np.asarray(shape.vertices, dtype=np.float64)
+    faces = np.asarray(shape.faces, dtype=np.int64)
+    normals = np.asarray(shape.vertex_normals, dtype=np.float64)
+    source = MeshData(positions, faces, None, name, len(positions), len(faces), 0)
+    return PreparedMesh(positions, normals, faces, np.zeros(3), "area", len(positions), 0,
+                        bool(shape.is_watertight), source)
+
+
+def maximum_matching_size(faces: np.ndarray, vertex_count: int) -> int:
+    rows = np.repeat(np.arange(len(faces)), 3)
+    graph = csr_matrix((np.ones(rows.size), (rows, faces.ravel())),
+                       shape=(len(faces), vertex_count))
+    return int((maximum_bipartite_matching(graph, perm_type="column") >= 0).sum())
+
+
+def meshes_to_measure():
+    for subdivisions in range(3, 9):
+        yield f"icosphere {subdivisions}", trimesh.creation.icosphere(subdivisions=subdivisions)
+    yield "torus", trimesh.creation.torus(major_radius=1.0, minor_radius=0.3)
+    if not SHARED_MESHES.is_dir():
+        print(f"(skipping real meshes: {SHARED_MESHES} is absent)")
+        return
+    for name in REAL_MESHES:
+        shape = trimesh.load(SHARED_MESHES / name, force="mesh")
+        shape.merge_vertices(merge_tex=True, merge_norm=True)  # weld seams, as prepare_mesh does
+        yield name, shape
+
+
+def layout_table(repeats: int) -> None:
+    print(f"{'mesh':24} {'V':>8} {'F':>8} {'layout':>8} {'/max(V,F)':>9} {'3F':>8} "
+          f"{'optimal':>7} {'first ms':>9} {'median ms':>9}")
+    for name, shape in meshes_to_measure():
+        mesh = arrays_prepared(shape, name)
+        first, median, layout = timed(lambda mesh=mesh: build_layout(mesh), repeats)
+        vertex_count, face_count = len(mesh.positions), len(mesh.faces)
+        best = maximum_matching_size(mesh.faces, vertex_count)
+        used = len(np.unique(mesh.faces))
+        optimal = layout.vertex_count == used + face_count - best
+        print(f"{name:24} {vertex_count:8d} {face_count:8d} {layout.vertex_count:8d} "
+              f"{layout.vertex_count / max(vertex_count, face_count):9.4f} {3 * face_count:8d} "
+              f"{'yes' if optimal else 'NO':>7} {first * 1e3:9.1f} {median * 1e3:9.1f}")
+
+
+def against_vertex_normals(repeats: int) -> None:
+    shape = trimesh.creation.icosphere(subdivisions=8)
+    vertices, faces = np.array(shape.vertices), np.array(shape.faces)
+
+    def vertex_normals():  # a fresh Trimesh each time: its caches must not answer
+        return trimesh.Trimesh(vertices, faces, process=False).vertex_normals
+
+    mesh = arrays_prepared(shape, "icosphere 8")
+    _, normals_s, _ = timed(vertex_normals, repeats)
+    _, layout_s, _ = timed(lambda: build_layout(mesh), repeats)
+    print(f"\nicosphere 8 ({len(faces)} faces), median of {repeats}:")
+    print(f"  trimesh vertex_normals    {normals_s * 1e3:8.1f} ms")
+    print(f"  build_layout              {layout_s * 1e3:8.1f} ms   "
+          f"({layout_s / normals_s:.2f}x vertex_normals)")
+    from app import meshes
+
+    try:
+        loaded = meshes.mesh_from_arrays(vertices, faces, name="icosphere 8")
+    except NotImplementedError:
+        print("  prepare_mesh + layout     (app.meshes is not implemented yet)")
+        return
+    _, prepare_s, prepared = timed(lambda: meshes.prepare_mesh(loaded), repeats)
+    _, layout_app_s, _ = timed(lambda: build_layout(prepared), repeats)
+    total = prepare_s + layout_app_s
+    print(f"  prepare_mesh              {prepare_s * 1e3:8.1f} ms")
+    print(f"  prepare_mesh + layout     {total * 1e3:8.1f} ms   "
+          f"({total / normals_s:.2f}x vertex_normals; target <= 2x)")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=5, help="warm repeats (default 5)")
+    args = parser.parse_args()
+    affinity = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "?"
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores ({affinity} usable), "
+          f"Python {platform.python_version()}, NumPy {np.__version__}, "
+          f"trimesh {trimesh.__version__}")
+    layout_table(args.repeats)
+    against_vertex_normals(args.repeats)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
