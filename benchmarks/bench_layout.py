@@ -24,6 +24,7 @@ import trimesh
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import maximum_bipartite_matching
 
+from app.errors import ShadelabError
 from app.layout import build_layout
 from app.meshes import MeshData, PreparedMesh
 
@@ -61,30 +62,55 @@ def maximum_matching_size(faces: np.ndarray, vertex_count: int) -> int:
     return int((maximum_bipartite_matching(graph, perm_type="column") >= 0).sum())
 
 
-def meshes_to_measure():
+def welded_meshes():
+    """The issue's meshes as trimesh welds them (no crease splits), with trimesh's normals."""
     for subdivisions in range(3, 9):
-        yield f"icosphere {subdivisions}", trimesh.creation.icosphere(subdivisions=subdivisions)
-    yield "torus", trimesh.creation.torus(major_radius=1.0, minor_radius=0.3)
-    if not SHARED_MESHES.is_dir():
-        print(f"(skipping real meshes: {SHARED_MESHES} is absent)")
-        return
-    for name in REAL_MESHES:
+        shape = trimesh.creation.icosphere(subdivisions=subdivisions)
+        yield f"icosphere {subdivisions}", arrays_prepared(shape, "icosphere")
+    yield "torus", arrays_prepared(trimesh.creation.torus(major_radius=1.0, minor_radius=0.3),
+                                   "torus")
+    for name in real_mesh_names():
         shape = trimesh.load(SHARED_MESHES / name, force="mesh")
         shape.merge_vertices(merge_tex=True, merge_norm=True)  # weld seams, as prepare_mesh does
-        yield name, shape
+        yield name, arrays_prepared(shape, name)
 
 
-def layout_table(repeats: int) -> None:
-    print(f"{'mesh':24} {'V':>8} {'F':>8} {'layout':>8} {'/max(V,F)':>9} {'3F':>8} "
+def app_meshes():
+    """The same through app.meshes (default normals, 30-degree creases), where implemented."""
+    from app import meshes
+
+    specs = [f"builtin:icosphere?subdivisions={s}" for s in (3, 6)] + ["builtin:torus"]
+    specs += [str(SHARED_MESHES / name) for name in real_mesh_names()]
+    for spec in specs:
+        try:
+            mesh = meshes.prepare_mesh(meshes.load_mesh(spec))
+        except NotImplementedError:
+            print("(app.meshes is not implemented yet)")
+            return
+        except ShadelabError as exc:
+            print(f"({spec}: {exc})")
+            continue
+        yield f"{Path(spec).name.removeprefix('builtin:')} ({mesh.crease_splits} splits)", mesh
+
+
+def real_mesh_names() -> list[str]:
+    if not SHARED_MESHES.is_dir():
+        print(f"(skipping real meshes: {SHARED_MESHES} is absent)")
+        return []
+    return REAL_MESHES
+
+
+def layout_table(title: str, named_meshes, repeats: int) -> None:
+    print(f"\n{title}")
+    print(f"{'mesh':42} {'V':>8} {'F':>8} {'layout':>8} {'/max(V,F)':>9} {'3F':>8} "
           f"{'optimal':>7} {'first ms':>9} {'median ms':>9}")
-    for name, shape in meshes_to_measure():
-        mesh = arrays_prepared(shape, name)
+    for name, mesh in named_meshes:
         first, median, layout = timed(lambda mesh=mesh: build_layout(mesh), repeats)
         vertex_count, face_count = len(mesh.positions), len(mesh.faces)
         best = maximum_matching_size(mesh.faces, vertex_count)
         used = len(np.unique(mesh.faces))
         optimal = layout.vertex_count == used + face_count - best
-        print(f"{name:24} {vertex_count:8d} {face_count:8d} {layout.vertex_count:8d} "
+        print(f"{name:42} {vertex_count:8d} {face_count:8d} {layout.vertex_count:8d} "
               f"{layout.vertex_count / max(vertex_count, face_count):9.4f} {3 * face_count:8d} "
               f"{'yes' if optimal else 'NO':>7} {first * 1e3:9.1f} {median * 1e3:9.1f}")
 
@@ -126,7 +152,8 @@ def main() -> int:
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores ({affinity} usable), "
           f"Python {platform.python_version()}, NumPy {np.__version__}, "
           f"trimesh {trimesh.__version__}")
-    layout_table(args.repeats)
+    layout_table("welded by trimesh, no crease splits:", welded_meshes(), args.repeats)
+    layout_table("through app.meshes (prepare_mesh defaults):", app_meshes(), args.repeats)
     against_vertex_normals(args.repeats)
     return 0
 

@@ -263,6 +263,49 @@ def test_real_mesh_meets_the_target(shared_meshes, name):
         assert layout.vertex_count == minimum
 
 
+# --- through app.meshes: load_mesh -> prepare_mesh (weld, normals, creases) -> layout ---------
+
+def prepared_through_app(spec, **options) -> PreparedMesh:
+    from app.meshes import load_mesh, prepare_mesh
+
+    try:
+        return prepare_mesh(load_mesh(spec), **options)
+    except NotImplementedError:
+        pytest.skip("app.meshes load_mesh/prepare_mesh are not implemented in this checkout")
+
+
+APP_BUILTINS = ["builtin:icosphere", "builtin:torus", "builtin:cube", "builtin:uvsphere",
+                "builtin:cylinder", "builtin:plane"]
+
+
+@pytest.mark.parametrize("spec", APP_BUILTINS)
+def test_app_builtins(spec):
+    mesh = prepared_through_app(spec)
+    layout = build_layout(mesh)
+    check_invariants(mesh, layout)
+    assert_optimal(mesh, layout)
+
+
+@pytest.mark.parametrize("name", CLOSED_REAL + OTHER_REAL)
+def test_app_prepared_real_meshes(shared_meshes, name):
+    # Default normals and crease angle: crease splits add vertices with few triangles each,
+    # so some duplicates are unavoidable; the count must still be the optimum.
+    mesh = prepared_through_app(str(shared_meshes / name))
+    layout = build_layout(mesh)
+    check_invariants(mesh, layout)
+    assert_optimal(mesh, layout)
+    if name in CLOSED_REAL:
+        assert layout.vertex_count <= TARGET_RATIO * max(len(mesh.positions), len(mesh.faces))
+
+
+@pytest.mark.parametrize("name", ["bunny.off", "spot_triangulated.obj"])
+def test_app_prepared_closed_without_creases_reach_the_minimum(shared_meshes, name):
+    mesh = prepared_through_app(str(shared_meshes / name), crease_angle=180.0)
+    assert mesh.watertight and mesh.crease_splits == 0
+    layout = build_layout(mesh)
+    assert layout.vertex_count == max(len(mesh.positions), len(mesh.faces))  # Hall, as above
+
+
 # --- random meshes ---------------------------------------------------------------------------
 
 @st.composite
