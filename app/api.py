@@ -30,9 +30,10 @@ _ENGINES: dict[str, object] = {}
 SCENE_SUFFIXES = (".toml",)
 
 
-def load(path: str | Path | None = None) -> Scene:
+def load(path: str | Path | None = None, cache: MeshCache | None = None) -> Scene:
     """A scene file, a mesh file (a default scene is fitted around it) or ``builtin:NAME``;
-    None loads the bundled default scene."""
+    None loads the bundled default scene. `cache` (default: this module's) holds the mesh
+    loaded to fit the scene; the viewer passes its own so that it can drop it again."""
     if path is None:
         return load_scene(default_scene_path())
     text = str(path)
@@ -41,7 +42,7 @@ def load(path: str | Path | None = None) -> Scene:
     spec = resolve_mesh_spec(text, Path.cwd())
     if not spec.startswith("builtin:"):
         spec = str(Path(spec).resolve())
-    mesh, _ = _MESHES.prepare(spec, "file", 30.0)
+    mesh, _ = (cache or _MESHES).prepare(spec, "file", 30.0)
     radius = float((mesh.positions ** 2).sum(axis=1).max() ** 0.5)
     return fitted_scene(spec, mesh.center, radius, source=text)
 
