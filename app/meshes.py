@@ -6,9 +6,19 @@ Everything here is NumPy float64 on the CPU; nothing imports GL.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from app.errors import ShadelabError
+from app.mesh_normals import triangle_vectors
+from app.scene import NORMAL_SOURCES
+
+# Coordinates beyond this are refused: float32 squared lengths (shading) stay finite.
+MAX_COORDINATE = 1e18
+# A face is degenerate when |e1 x e2| <= this * |e1| |e2| (sin of its angle at rounding level).
+ZERO_AREA_SINE = 8 * np.finfo(np.float64).eps
 
 
 @dataclass(frozen=True)
@@ -36,20 +46,128 @@ class PreparedMesh:
     normal_source: str  # what was used: "file" | "angle" | "area" | "uniform"
     welded_vertices: int  # vertex count after welding by position
     crease_splits: int  # vertices added by crease splitting
-    watertight: bool
+    watertight: bool  # every edge (of the position-welded mesh) shared by exactly two faces
     source: MeshData
+    warnings: tuple[str, ...] = ()  # the source's warnings and any found while preparing
 
 
 def load_mesh(spec: str) -> MeshData:
     """Load a mesh file (any format trimesh reads) or a builtin ("builtin:torus?major=1")."""
-    raise NotImplementedError
+    from app import mesh_builtins, mesh_files  # trimesh is imported only when loading
+
+    if not isinstance(spec, str) or not spec.strip():
+        raise ShadelabError(f"a mesh must be a file path or builtin:NAME, got {spec!r}")
+    if mesh_builtins.is_builtin(spec):
+        positions, faces = mesh_builtins.builtin_arrays(spec)
+        return _validated(positions, faces, None, spec, ())
+    raw = mesh_files.read_mesh_file(spec)
+    return _validated(raw.positions, raw.faces, raw.normals, spec, raw.warnings)
 
 
 def mesh_from_arrays(positions, faces, normals=None, name: str = "arrays") -> MeshData:
     """Validate raw arrays (the path every loader ends in); raises ShadelabError."""
-    raise NotImplementedError
+    return _validated(positions, faces, normals, name, ())
+
+
+def _validated(positions, faces, normals, name: str, warnings) -> MeshData:
+    warnings = list(warnings)
+    positions = _positions(positions, name)
+    faces = _faces(faces, len(positions), name)
+    normals = _file_normals(normals, positions.shape, warnings)
+    file_vertices, file_faces = len(positions), len(faces)
+    solid = _nonzero_area(positions, faces)
+    dropped = int((~solid).sum())
+    if not solid.any():
+        raise ShadelabError(f"all {file_faces} triangles have zero area (total area 0): "
+                            "nothing to draw", name)
+    if dropped:
+        faces = faces[solid]
+        warnings.append(f"dropped {dropped} zero-area triangles of {file_faces}")
+    used = np.zeros(len(positions), dtype=bool)
+    used[faces] = True
+    if not used.all():  # drop vertices no face refers to (keeping their order)
+        new_index = np.cumsum(used) - 1
+        faces, positions = np.take(new_index, faces), positions[used]
+        normals = None if normals is None else normals[used]
+    return MeshData(positions, faces, normals, name, file_vertices, file_faces, dropped,
+                    tuple(warnings))
+
+
+def _numeric(values, what: str, name: str) -> np.ndarray:
+    try:
+        array = np.asarray(values)
+    except (ValueError, TypeError) as exc:
+        raise ShadelabError(f"{what} are not an array: {exc}", name) from None
+    if array.dtype.kind not in "iuf":
+        raise ShadelabError(f"{what} must be numbers, got dtype {array.dtype}", name)
+    if array.ndim != 2 or array.shape[1] != 3 or len(array) == 0:
+        raise ShadelabError(f"{what} must be a non-empty (N, 3) array, got shape {array.shape}",
+                            name)
+    return array
+
+
+def _positions(values, name: str) -> np.ndarray:
+    positions = _numeric(values, "vertex positions", name).astype(np.float64)
+    bad = ~np.isfinite(positions).all(axis=1)
+    if bad.any():
+        raise ShadelabError(f"{int(bad.sum())} of {len(positions)} vertices have non-finite "
+                            f"coordinates (NaN or infinity), the first is vertex "
+                            f"{int(np.argmax(bad))}", name)
+    largest = float(np.abs(positions).max())
+    if largest > MAX_COORDINATE:
+        raise ShadelabError(f"a coordinate is {largest:.3g}; shadelab accepts at most "
+                            f"{MAX_COORDINATE:.0e} in magnitude", name)
+    return positions
+
+
+def _faces(values, vertex_count: int, name: str) -> np.ndarray:
+    faces = _numeric(values, "faces", name)
+    if faces.dtype.kind == "f":
+        if not (np.isfinite(faces).all() and (faces == np.round(faces)).all()):
+            raise ShadelabError("face indices must be whole numbers", name)
+    low, high = faces.min(), faces.max()
+    if low < 0 or high >= vertex_count:
+        outside = int(((faces < 0) | (faces >= vertex_count)).any(axis=1).sum())
+        raise ShadelabError(f"{outside} faces refer to vertices outside 0..{vertex_count - 1} "
+                            f"(indices run from {low:g} to {high:g})", name)
+    return faces.astype(np.int64)
+
+
+def _file_normals(values, shape, warnings: list[str]) -> np.ndarray | None:
+    if values is None:
+        return None
+    normals = np.asarray(values)
+    if normals.shape != shape or normals.dtype.kind not in "iuf":
+        warnings.append(f"ignored file normals of shape {normals.shape} "
+                        f"(expected one per vertex, {shape})")
+        return None
+    return normals.astype(np.float64)
+
+
+def _nonzero_area(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Faces whose area is non-zero beyond rounding: |e1 x e2| > ZERO_AREA_SINE |e1| |e2|."""
+    cross, aa, bb, _ = triangle_vectors(positions, faces)
+    double_area = np.sqrt(np.einsum("ij,ij->i", cross, cross))
+    return (double_area > ZERO_AREA_SINE * np.sqrt(aa * bb)) & (double_area > 0)
 
 
 def prepare_mesh(mesh: MeshData, normals: str = "file", crease_angle: float = 30.0) -> PreparedMesh:
-    """Weld by position, compute or adopt normals, split creases, recentre."""
-    raise NotImplementedError
+    """Weld by position, compute or adopt normals, split creases, recentre.
+
+    normals="file" adopts the file's normals where they are valid; those vertices are not
+    crease-split (the file's own hard edges survive through the weld by position and normal).
+    Zero or non-finite file normals, and every other choice, are computed and crease-split.
+    """
+    if normals not in NORMAL_SOURCES:
+        raise ShadelabError(f"normals must be one of {', '.join(NORMAL_SOURCES)}, "
+                            f"got {normals!r}", mesh.name)
+    try:
+        crease = float(crease_angle)
+    except (TypeError, ValueError):
+        crease = math.nan
+    if not 0.0 <= crease <= 180.0:
+        raise ShadelabError(f"crease_angle must be 0..180 degrees, got {crease_angle!r}",
+                            mesh.name)
+    from app.mesh_prepare import prepared
+
+    return prepared(mesh, normals, crease)

@@ -1,0 +1,105 @@
+"""`shadelab info PATH [--json]`: what loading and preparing a mesh did, and the layout's cost.
+
+PATH is a mesh file, a builtin or a scene .toml (each of its objects is reported, with the
+object's own normals and crease angle). No GL, window or plotting module is imported.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from app.layout import build_layout
+from app.meshes import load_mesh, prepare_mesh
+from app.scene import load_scene
+
+
+def info_main(args) -> int:
+    """Print the report for args.path (as one JSON object with --json)."""
+    report = info_report(args.path)
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(format_report(report))
+    return 0
+
+
+def info_report(path: str) -> dict:
+    """{"source", "kind": "mesh" | "scene", "objects": [one statistics dict per mesh]}."""
+    if path.lower().endswith(".toml") and not path.startswith("builtin:"):
+        scene = load_scene(path)
+        objects = [mesh_statistics(obj.mesh, obj.normals, obj.crease_angle)
+                   for obj in scene.objects]
+        return {"source": path, "kind": "scene", "objects": objects}
+    return {"source": path, "kind": "mesh", "objects": [mesh_statistics(path)]}
+
+
+def mesh_statistics(spec: str, normals: str = "file", crease_angle: float = 30.0) -> dict:
+    loaded = load_mesh(spec)
+    prepared = prepare_mesh(loaded, normals=normals, crease_angle=crease_angle)
+    layout = build_layout(prepared)
+    vertices, faces = len(prepared.positions), len(prepared.faces)
+    positions = loaded.positions
+    low, high = positions.min(axis=0), positions.max(axis=0)
+    return {
+        "mesh": spec,
+        "file_faces": loaded.file_faces,
+        "file_vertices": loaded.file_vertices,
+        "dropped_faces": loaded.dropped_faces,
+        "faces": faces,
+        "normals_requested": normals,
+        "normal_source": prepared.normal_source,
+        "crease_angle": float(crease_angle),
+        "welded_vertices": prepared.welded_vertices,
+        "crease_splits": prepared.crease_splits,
+        "vertices": vertices,
+        "layout_vertices": layout.vertex_count,
+        "layout_minimum": max(vertices, faces),
+        "layout_soup": 3 * faces,
+        "layout_ratio": layout.vertex_count / max(vertices, faces),
+        "bounds_min": _floats(low),
+        "bounds_max": _floats(high),
+        "size": _floats(high - low),
+        "center": _floats(prepared.center),
+        "watertight": prepared.watertight,
+        "warnings": list(prepared.warnings),
+    }
+
+
+def _floats(values: np.ndarray) -> list[float]:
+    return [float(v) for v in values]
+
+
+def format_report(report: dict) -> str:
+    blocks = []
+    if report["kind"] == "scene":
+        blocks.append(f"scene {report['source']}: {len(report['objects'])} objects")
+    for stats in report["objects"]:
+        blocks.append(_format_object(stats))
+    return "\n\n".join(blocks)
+
+
+def _format_object(s: dict) -> str:
+    def vec(values):
+        return "(" + ", ".join(f"{v:.6g}" for v in values) + ")"
+
+    name = s["mesh"] if s["mesh"].startswith("builtin:") else Path(s["mesh"]).name
+    lines = [
+        f"{name}",
+        f"  in the file         {s['file_faces']} triangles, {s['file_vertices']} vertices",
+        f"  zero-area dropped   {s['dropped_faces']} triangles ({s['faces']} kept)",
+        f"  normals             {s['normal_source']} (asked: {s['normals_requested']}, "
+        f"crease angle {s['crease_angle']:g} deg)",
+        f"  welded by position  {s['welded_vertices']} vertices",
+        f"  crease splits       {s['crease_splits']} vertices added -> {s['vertices']} vertices",
+        f"  layout              {s['layout_vertices']} vertices: "
+        f"{s['layout_ratio']:.4f} x max(V, F) = {s['layout_minimum']}; "
+        f"triangle soup 3F = {s['layout_soup']}",
+        f"  bounding box        {vec(s['bounds_min'])} .. {vec(s['bounds_max'])}, "
+        f"size {vec(s['size'])}",
+        f"  watertight          {'yes' if s['watertight'] else 'no'}",
+    ]
+    lines += [f"  warning             {w}" for w in s["warnings"]] or ["  warnings            none"]
+    return "\n".join(lines)

@@ -1,0 +1,209 @@
+"""Welding, vertex normals and crease splitting, vectorised over corners (DESIGN §3).
+
+A corner is one (face, slot) pair: corner c = 3 * face + slot. Smooth normals average face
+normals over groups of corners: with crease splitting, a group is the fan of corners around
+one welded vertex that are joined across edges whose dihedral angle is at most the crease
+angle; each group becomes one output vertex.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+WEIGHTINGS = ("angle", "area", "uniform")
+# Unit face normals carry a few ulps of rounding, so coplanar faces can differ by ~1e-15 rad;
+# this keeps crease_angle=0 from splitting them while being far below any visible angle.
+ANGLE_TOLERANCE = 1e-9  # radians
+# A summed normal this short against the total weight behind it has cancelled (to rounding).
+CANCELLED = 1e-12
+
+
+def unit_rows(vectors: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(unit vectors, valid mask): rows that are zero or not finite come back as zeros."""
+    scale = np.abs(vectors).max(axis=1)  # pre-scaled, so tiny or huge rows normalise cleanly
+    valid = np.isfinite(scale) & (scale > 0)
+    scaled = np.where(valid[:, None], vectors, 0.0) / np.where(valid, scale, 1.0)[:, None]
+    length = np.sqrt(np.einsum("ij,ij->i", scaled, scaled))
+    return scaled / np.where(valid, length, 1.0)[:, None], valid
+
+
+def weld_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Group exactly equal rows -> (group of each row, first row of each group).
+
+    Groups are numbered in order of first occurrence, so the result follows the input order.
+    """
+    rows = np.ascontiguousarray(rows + 0.0)  # -0.0 + 0.0 is +0.0: equal positions, equal bits
+    count = len(rows)
+    if not _may_repeat(rows):
+        identity = np.arange(count)
+        return identity, identity
+    order = np.lexsort(rows.T[::-1])  # stable: each group starts at its first occurrence
+    ordered = rows[order]
+    starts = np.ones(count, dtype=bool)
+    starts[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
+    group_in_order = np.cumsum(starts) - 1
+    first = order[starts]
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first)] = np.arange(len(first))
+    group = np.empty(count, dtype=np.int64)
+    group[order] = rank[group_in_order]
+    return group, np.sort(first)
+
+
+def _may_repeat(rows: np.ndarray) -> bool:
+    """False only if no two rows are equal: distinct 64-bit hashes prove it, cheaply."""
+    bits = rows.view(np.uint64).reshape(len(rows), -1)
+    hashed = np.zeros(len(rows), dtype=np.uint64)
+    for column in bits.T:  # a few columns; the multiply wraps, as a hash should
+        hashed = (hashed ^ column) * np.uint64(0x100000001B3)
+        hashed ^= hashed >> np.uint64(29)
+    hashed.sort()
+    return bool((hashed[1:] == hashed[:-1]).any())
+
+
+def triangle_vectors(positions: np.ndarray, faces: np.ndarray):
+    """(cross (F, 3), |a|^2, |b|^2, a.b) for the edges a = p1 - p0 and b = p2 - p0."""
+    # coordinate columns and 1-D gathers: several times faster than (N, 3) rows and np.cross
+    x, y, z = (np.ascontiguousarray(positions[:, axis]) for axis in range(3))
+    corner = [np.ascontiguousarray(faces[:, slot]) for slot in range(3)]
+    ax, ay, az = (np.take(c, corner[1]) - np.take(c, corner[0]) for c in (x, y, z))
+    bx, by, bz = (np.take(c, corner[2]) - np.take(c, corner[0]) for c in (x, y, z))
+    cross = np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=1)
+    return cross, ax * ax + ay * ay + az * az, bx * bx + by * by + bz * bz, \
+        ax * bx + ay * by + az * bz
+
+
+def face_geometry(positions: np.ndarray, faces: np.ndarray):
+    """(unit face normals (F, 3), twice the areas (F,), corner angles (F, 3))."""
+    cross, aa, bb, ab = triangle_vectors(positions, faces)
+    double_area = np.sqrt(np.einsum("ij,ij->i", cross, cross))
+    normals = cross / np.where(double_area > 0, double_area, 1.0)[:, None]
+    # all pairs of a triangle's edges have the same |cross|: one arctan2 per corner, with the
+    # dots a.b at corner 0, (-a).(b - a) at 1 and (-b).(a - b) at 2
+    dots = np.stack([ab, aa - ab, bb - ab], axis=1)
+    angles = np.arctan2(double_area[:, None], dots)
+    return normals, double_area, angles
+
+
+def corner_weights(weighting: str, double_area: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """(F, 3) weight of each corner's face normal in its vertex normal."""
+    if weighting == "angle":
+        return angles
+    if weighting == "area":
+        return np.repeat(double_area[:, None] / 2, 3, axis=1)
+    return np.ones_like(angles)  # "uniform": Gouraud's plain average of unit face normals
+
+
+def edge_pairs(faces: np.ndarray, vertex_count: int):
+    """Directed edges grouped by undirected edge.
+
+    Edge c runs from corner c's vertex to the next corner's. Returns (first, second) edge
+    ids of every edge shared by exactly two faces in opposite directions (consistently
+    wound), and whether every edge is shared by exactly two faces (watertight).
+    """
+    start = faces.ravel()
+    end = faces[:, [1, 2, 0]].ravel()
+    key = np.minimum(start, end) * vertex_count + np.maximum(start, end)
+    order, ordered = _sorted_with_order(key, vertex_count**2)
+    same = ordered[1:] == ordered[:-1]  # same[i]: sorted edges i and i+1 are one edge
+    watertight = len(key) % 2 == 0 and bool(same[0::2].all()) and not same[1::2].any()
+    if watertight:  # every edge a pair, so pairs are sorted positions (0, 1), (2, 3), ...
+        first, second = order[0::2], order[1::2]
+    else:
+        alone = np.ones(len(same) + 2, dtype=bool)  # a pair: same here, not before or after
+        alone[1:-1] = ~same
+        pair_start = np.flatnonzero(same & alone[:-2] & alone[2:])
+        first, second = order[pair_start], order[pair_start + 1]
+    opposite = np.take(start, first) == np.take(end, second)
+    return first[opposite], second[opposite], watertight
+
+
+def _sorted_with_order(key: np.ndarray, key_limit: int) -> tuple[np.ndarray, np.ndarray]:
+    """(stable sorting order, sorted keys). Packs the index under the key where 63 bits hold
+    both, because a plain sort is several times faster than argsort."""
+    index_bits = max(int(len(key) - 1).bit_length(), 1)
+    if key_limit.bit_length() + index_bits <= 63:
+        packed = (key << index_bits) | np.arange(len(key), dtype=np.int64)
+        packed.sort()
+        return packed & ((1 << index_bits) - 1), packed >> index_bits
+    order = np.argsort(key, kind="stable")
+    return order, key[order]
+
+
+def crease_groups(faces, face_normals, crease_angle, vertex_count):
+    """(group id per corner, group count, watertight, welded vertex of each group).
+
+    Groups are numbered by their first corner; with crease_angle 180 they are the vertices.
+    """
+    first, second, watertight = edge_pairs(faces, vertex_count)
+    if crease_angle >= 180.0:  # never split
+        return faces.ravel(), vertex_count, watertight, np.arange(vertex_count)
+    # angle <= crease  <=>  chord |n1 - n2| <= 2 sin(crease / 2) for unit normals; the chord
+    # (unlike the dot product) is accurate for nearly parallel normals
+    chord = np.take(face_normals, first // 3, axis=0) - np.take(face_normals, second // 3, axis=0)
+    limit = 2 * np.sin(min(np.radians(crease_angle) + ANGLE_TOLERANCE, np.pi) / 2)
+    joined = np.einsum("ij,ij->i", chord, chord) <= limit**2
+    first, second = first[joined], second[joined]
+    # Across edge `first` (a->b) the corner at a continues as the corner at a in the other
+    # face, next(second); likewise the corner at b, next(first), continues as `second`. This
+    # rotation about each vertex is one-to-one, so the fans are its paths and cycles.
+    corners = np.arange(faces.size)
+    next_corner = corners.reshape(-1, 3)[:, [1, 2, 0]].ravel()
+    after_second, after_first = np.take(next_corner, second), np.take(next_corner, first)
+    successor = corners.copy()
+    successor[first] = after_second
+    successor[second] = after_first
+    predecessor = corners.copy()
+    predecessor[after_second] = first
+    predecessor[after_first] = second
+    label = _fan_minimum(successor, predecessor, faces, all_cycles=len(first) * 2 == faces.size)
+    roots = label == corners  # each fan's smallest corner
+    group = np.take(np.cumsum(roots) - 1, label)
+    return group, int(roots.sum()), watertight, faces.ravel()[roots]
+
+
+def _fan_minimum(successor, predecessor, faces, all_cycles: bool):
+    """Smallest corner id in each corner's fan, by pointer doubling in both directions.
+
+    After j rounds each corner has seen 2**j - 1 steps either way. A fan has at most as many
+    corners as its vertex: a path of L corners needs L - 1 steps, a cycle L // 2 (every
+    corner is on a cycle when every corner has a successor).
+    """
+    label = np.arange(len(successor))
+    longest = int(np.bincount(faces.ravel()).max())
+    steps = longest // 2 if all_cycles else longest - 1
+    reach = 0
+    while reach < steps:
+        np.minimum(label, np.take(label, successor), out=label)
+        np.minimum(label, np.take(label, predecessor), out=label)
+        reach = 2 * reach + 1
+        if reach < steps:
+            successor = np.take(successor, successor)
+            predecessor = np.take(predecessor, predecessor)
+    return label
+
+
+def first_occurrence(keys: np.ndarray, count: int) -> np.ndarray:
+    """(count,) the first index at which each key 0..count-1 occurs (keys cover them all)."""
+    order = np.argsort(keys, kind="stable")
+    ordered = keys[order]
+    starts = np.ones(len(keys), dtype=bool)
+    starts[1:] = ordered[1:] != ordered[:-1]
+    first = np.empty(count, dtype=np.int64)
+    first[ordered[starts]] = order[starts]
+    return first
+
+
+def group_normals(group, group_count, face_normals, weights):
+    """Weighted average of face normals per group; a cancelled sum falls back to the face
+    normal of the group's first corner (finite, never NaN)."""
+    summed = np.stack([np.bincount(group, minlength=group_count,
+                                   weights=(weights * face_normals[:, axis:axis + 1]).ravel())
+                       for axis in range(3)], axis=1)
+    total = np.bincount(group, weights=weights.ravel(), minlength=group_count)
+    unit, valid = unit_rows(summed)
+    length = np.sqrt(np.einsum("ij,ij->i", summed, summed))
+    cancelled = ~valid | ~(length > CANCELLED * total)
+    if cancelled.any():
+        unit[cancelled] = face_normals[first_occurrence(group, group_count)[cancelled] // 3]
+    return unit, int(cancelled.sum())

@@ -1,0 +1,257 @@
+"""prepare_mesh: welding, normal weightings, crease splitting, file normals, recentring.
+
+The vectorised code is checked against a plain, loop-per-face statement of the same rules
+(union-find over corners), on random meshes with creases, boundaries, flipped faces,
+non-manifold edges and split seams.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from app.errors import ShadelabError
+from app.meshes import load_mesh, mesh_from_arrays, prepare_mesh
+
+
+def face_normals_of(positions, faces):
+    p = positions[faces]
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+def reference_normals(positions, faces, weighting="angle", crease=30.0):
+    """Corner -> (group key, unit normal), by union-find over corners, one face at a time."""
+    _, weld = np.unique(positions, axis=0, return_inverse=True)
+    welded = weld.ravel()[faces]
+    fn = face_normals_of(positions, faces)
+    parent = list(range(faces.size))
+
+    def root(c):
+        while parent[c] != c:
+            parent[c] = parent[parent[c]]
+            c = parent[c]
+        return c
+
+    def join(a, b):
+        parent[root(a)] = root(b)
+
+    uses = {}
+    for f, tri in enumerate(welded):
+        for slot in range(3):
+            u, v = tri[slot], tri[(slot + 1) % 3]
+            uses.setdefault((min(u, v), max(u, v)), []).append((f, slot, u, v))
+    for (f1, s1, u1, v1), *rest in (group for group in uses.values() if len(group) == 2):
+        (f2, s2, u2, v2), = rest
+        dihedral = np.degrees(np.arccos(np.clip(fn[f1] @ fn[f2], -1, 1)))
+        if u1 == v2 and v1 == u2 and (crease >= 180 or dihedral <= crease + 1e-7):
+            join(3 * f1 + s1, 3 * f2 + (s2 + 1) % 3)  # both corners at u1
+            join(3 * f1 + (s1 + 1) % 3, 3 * f2 + s2)  # both corners at v1
+    if crease >= 180:  # never split: every corner of a welded vertex together
+        first = {}
+        for c, w in enumerate(welded.ravel()):
+            join(c, first.setdefault(w, c))
+    sums, weights = {}, {}
+    for c in range(faces.size):
+        f, slot = divmod(c, 3)
+        p = positions[faces[f]]
+        a, b = p[(slot + 1) % 3] - p[slot], p[(slot + 2) % 3] - p[slot]
+        w = {"angle": np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)),
+             "area": np.linalg.norm(np.cross(a, b)) / 2, "uniform": 1.0}[weighting]
+        r = root(c)
+        sums[r] = sums.get(r, 0) + w * fn[f]
+        weights[r] = weights.get(r, 0) + w
+    keys = np.array([root(c) for c in range(faces.size)])
+    normals = np.array([sums[k] / np.linalg.norm(sums[k]) for k in keys])
+    return keys, normals
+
+
+def random_mesh(seed: int):
+    """A bumpy sphere with creases, a hole, some flipped faces, a non-manifold fin, and
+    split (unwelded) vertices along a seam."""
+    rng = np.random.default_rng(seed)
+    sphere = trimesh.creation.icosphere(subdivisions=1)
+    positions = sphere.vertices * rng.uniform(0.7, 1.3, (len(sphere.vertices), 1))
+    faces = np.array(sphere.faces)
+    faces = faces[rng.random(len(faces)) > 0.08]  # holes
+    flip = rng.random(len(faces)) < 0.15
+    faces[flip] = faces[flip][:, ::-1]
+    fin_edge = faces[0, :2]
+    positions = np.vstack([positions, [[2.0, 2.0, 2.0]]])
+    faces = np.vstack([faces, [[fin_edge[0], fin_edge[1], len(positions) - 1]]])
+    seam = rng.choice(len(positions), 8, replace=False)  # duplicate some, use them in places
+    copies = np.arange(len(positions), len(positions) + len(seam))
+    positions = np.vstack([positions, positions[seam]])
+    for vertex, copy in zip(seam, copies, strict=True):
+        hit = (faces == vertex) & (rng.random(faces.shape) < 0.5)
+        faces[hit] = copy
+    return positions, faces
+
+
+def assert_matches_reference(positions, faces, weighting, crease):
+    mesh = mesh_from_arrays(positions, faces)
+    prepared = prepare_mesh(mesh, normals=weighting, crease_angle=crease)
+    keys, expected = reference_normals(mesh.positions, mesh.faces, weighting, crease)
+    corner_vertex = prepared.faces.ravel()
+    # the same partition of corners into vertices
+    pairs = np.unique(np.stack([corner_vertex, keys], axis=1), axis=0)
+    assert len(pairs) == len(np.unique(keys)) == len(np.unique(corner_vertex))
+    # normals to float64 rounding of sums of a few terms
+    np.testing.assert_allclose(prepared.normals[corner_vertex], expected, atol=1e-12)
+    # (p - c) + c rounds twice: within 2 eps (|p| + |c|)
+    scale = np.abs(mesh.positions).max() + np.abs(prepared.center).max()
+    np.testing.assert_allclose(prepared.positions[corner_vertex] + prepared.center,
+                               mesh.positions[mesh.faces.ravel()], rtol=0,
+                               atol=2 * np.finfo(float).eps * scale)
+    assert prepared.crease_splits == len(prepared.positions) - prepared.welded_vertices
+    assert prepared.normal_source == weighting
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("weighting, crease", [("angle", 30.0), ("area", 12.0),
+                                               ("uniform", 60.0), ("angle", 180.0),
+                                               ("area", 0.0)])
+def test_normals_and_creases_match_the_loop_reference(seed, weighting, crease):
+    positions, faces = random_mesh(seed)
+    assert_matches_reference(positions, faces, weighting, crease)
+
+
+def test_cube_stays_a_cube_and_crease_180_never_splits():
+    cube = load_mesh("builtin:cube")
+    creased = prepare_mesh(cube)
+    assert (len(creased.positions), creased.crease_splits, creased.welded_vertices) == (24, 16, 8)
+    corner_normals = creased.normals[creased.faces]
+    np.testing.assert_allclose(corner_normals,
+                               np.repeat(face_normals_of(cube.positions, cube.faces)[:, None],
+                                         3, axis=1), atol=1e-15)
+    smooth = prepare_mesh(cube, crease_angle=180)
+    assert len(smooth.positions) == 8 and smooth.crease_splits == 0
+    # angle weighting: each of a corner's three squares contributes 90 degrees
+    np.testing.assert_allclose(np.abs(smooth.normals), 1 / np.sqrt(3), rtol=1e-14)
+
+
+def test_crease_zero_splits_every_non_coplanar_edge_and_no_coplanar_one():
+    sphere = load_mesh("builtin:icosphere?subdivisions=2")
+    flat = prepare_mesh(sphere, normals="angle", crease_angle=0)
+    assert len(flat.positions) == 3 * len(sphere.faces)
+    # a tilted plane: its computed face normals differ by rounding, which must not split it
+    plane = load_mesh("builtin:plane?divisions=8")
+    tilt = trimesh.transformations.rotation_matrix(0.7, [1, 2, 3])[:3, :3]
+    tilted = mesh_from_arrays(plane.positions @ tilt.T + 1e3, plane.faces)
+    prepared = prepare_mesh(tilted, normals="angle", crease_angle=0)
+    assert prepared.crease_splits == 0 and len(prepared.positions) == 81
+
+
+def test_a_cone_apex_is_one_vertex_until_the_crease_angle_is_below_the_side_angle():
+    cone = load_mesh("builtin:cone?sections=32")  # adjacent sides differ by ~8.4 degrees
+    apex = int(np.argmax(cone.positions[:, 2]))
+    smooth = prepare_mesh(cone, crease_angle=30)
+    apex_vertices = np.unique(smooth.faces[(cone.faces == apex)])
+    assert len(apex_vertices) == 1
+    np.testing.assert_allclose(smooth.normals[apex_vertices[0]], [0, 0, 1], atol=1e-12)
+    faceted = prepare_mesh(cone, crease_angle=5)
+    assert len(np.unique(faceted.faces[(cone.faces == apex)])) == 32
+    for prepared in (smooth, faceted):
+        assert np.isfinite(prepared.normals).all()
+        np.testing.assert_allclose(np.linalg.norm(prepared.normals, axis=1), 1, rtol=1e-14)
+
+
+def test_two_fans_meeting_at_one_vertex_are_split_apart():
+    """Two tetrahedra touching at a single vertex: every edge is manifold, yet the vertex's
+    corners form two separate fans (cycles), which must become two vertices."""
+    tet = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], float)
+    tet_faces = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    positions = np.vstack([tet, -tet[1:]])
+    other = np.array([0, 4, 5, 6])[tet_faces][:, ::-1]  # mirrored: flip to stay outward
+    mesh = mesh_from_arrays(positions, np.vstack([tet_faces, other]))
+    split = prepare_mesh(mesh, crease_angle=179)
+    shared = np.unique(split.faces[mesh.faces == 0])
+    assert len(shared) == 2
+    assert prepare_mesh(mesh, crease_angle=180).crease_splits == 0
+    assert split.watertight
+
+
+def test_welding_removes_seams_so_a_triangle_soup_shades_like_the_indexed_mesh():
+    sphere = load_mesh("builtin:icosphere?subdivisions=2")
+    soup_positions = sphere.positions[sphere.faces.ravel()]
+    soup = mesh_from_arrays(soup_positions, np.arange(soup_positions.shape[0]).reshape(-1, 3))
+    indexed, welded = prepare_mesh(sphere), prepare_mesh(soup)
+    assert welded.welded_vertices == len(sphere.positions)
+    assert len(welded.positions) == len(indexed.positions) and welded.watertight
+    np.testing.assert_allclose(welded.normals[welded.faces], indexed.normals[indexed.faces],
+                               atol=1e-15)
+
+
+def test_valid_file_normals_are_adopted_with_their_hard_edges():
+    cube = load_mesh("builtin:cube")
+    soup = cube.positions[cube.faces.ravel()]
+    per_face = np.repeat(face_normals_of(cube.positions, cube.faces), 3, axis=0) * 5.0
+    mesh = mesh_from_arrays(soup, np.arange(36).reshape(-1, 3), normals=per_face)
+    prepared = prepare_mesh(mesh, normals="file", crease_angle=180)  # no crease splitting
+    assert prepared.normal_source == "file" and len(prepared.positions) == 24
+    assert prepared.crease_splits == 0 and prepared.welded_vertices == 8
+    np.testing.assert_allclose(prepared.normals[prepared.faces.ravel()], per_face / 5.0,
+                               atol=1e-15)
+    computed = prepare_mesh(mesh, normals="area", crease_angle=180)
+    assert computed.normal_source == "area" and len(computed.positions) == 8
+
+
+def test_bad_file_normals_are_recomputed_with_a_warning():
+    sphere = load_mesh("builtin:icosphere?subdivisions=1")
+    reference = prepare_mesh(sphere, normals="angle")
+    good = np.empty_like(sphere.positions)  # per file vertex (a sphere has no creases)
+    good[sphere.faces.ravel()] = reference.normals[reference.faces.ravel()]
+    bad = good.copy()
+    bad[:3] = 0.0
+    bad[3] = np.nan
+    mesh = mesh_from_arrays(sphere.positions, sphere.faces, normals=bad)
+    prepared = prepare_mesh(mesh)
+    assert prepared.normal_source == "file"
+    assert any("4 of 42 file normals are zero-length or not finite" in w
+               for w in prepared.warnings)
+    np.testing.assert_allclose(prepared.normals[prepared.faces], good[sphere.faces], atol=1e-15)
+    all_bad = mesh_from_arrays(sphere.positions, sphere.faces, normals=np.zeros((42, 3)))
+    recomputed = prepare_mesh(all_bad)
+    assert recomputed.normal_source == "angle"
+    np.testing.assert_allclose(recomputed.normals[recomputed.faces], good[sphere.faces],
+                               atol=1e-15)
+
+
+def test_normals_that_cancel_fall_back_to_a_face_normal_never_nan():
+    positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    mesh = mesh_from_arrays(positions, [[0, 1, 2], [0, 2, 1]])  # back to back
+    prepared = prepare_mesh(mesh, normals="uniform", crease_angle=180)
+    assert np.isfinite(prepared.normals).all()
+    np.testing.assert_array_equal(prepared.normals, np.tile([0, 0, 1.0], (3, 1)))
+    assert any("cancelled" in w for w in prepared.warnings)
+
+
+def test_output_is_recentred_and_deterministic():
+    torus = load_mesh("builtin:torus?sections=16&tube_sections=8")
+    moved = mesh_from_arrays(torus.positions + [1e6, -3.0, 0.5], torus.faces)
+    first, second = prepare_mesh(moved), prepare_mesh(moved)
+    np.testing.assert_array_equal(first.center, [1e6, -3.0, 0.5])
+    assert np.allclose(first.positions.min(axis=0), -first.positions.max(axis=0))
+    for name in ("positions", "normals", "faces", "center"):
+        np.testing.assert_array_equal(getattr(first, name), getattr(second, name))
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"normals": "smooth"}, "normals must be one of"),
+    ({"crease_angle": -1}, "crease_angle must be 0..180"),
+    ({"crease_angle": 180.5}, "crease_angle must be 0..180"),
+    ({"crease_angle": float("nan")}, "crease_angle must be 0..180"),
+    ({"crease_angle": "sharp"}, "crease_angle must be 0..180"),
+])
+def test_bad_prepare_arguments_name_the_mesh(kwargs, message):
+    with pytest.raises(ShadelabError, match=message) as caught:
+        prepare_mesh(load_mesh("builtin:cube"), **kwargs)
+    assert str(caught.value).startswith("builtin:cube: ")
+
+
+def test_watertightness():
+    assert prepare_mesh(load_mesh("builtin:icosphere")).watertight
+    assert not prepare_mesh(load_mesh("builtin:plane")).watertight
+    positions, faces = random_mesh(0)
+    assert not prepare_mesh(mesh_from_arrays(positions, faces)).watertight
