@@ -20,6 +20,9 @@ from app.scene import MAX_LIGHTS
 from app.shading import MODES
 from app.uniforms import FrameUniforms
 
+WIRE_COLOR = (1.0, 0.72, 0.2)  # amber: readable over dark and lit surfaces alike
+WIRE_POLYGON_OFFSET = (-1.0, -1.0)  # (factor, units) towards the eye, for the edge pass
+
 PROVOKING_CONVENTION = {"last": moderngl.LAST_VERTEX_CONVENTION,
                         "first": moderngl.FIRST_VERTEX_CONVENTION}[PROVOKING]
 
@@ -36,9 +39,13 @@ class _MeshBuffers:
 
 
 def upload_value(uniform, value: np.ndarray) -> None:
-    """Write a float32/int32 value; matrices (math convention) go up column-major."""
+    """Write a float32/int32 value; matrices (math convention) go up column-major. A light
+    array shorter than its uniform (the general program's MAX_LIGHTS) is zero-padded."""
     value = np.asarray(value)
-    if value.ndim == 2 and value.shape[0] == value.shape[1]:
+    if uniform.array_length > 1 and len(value) < uniform.array_length:
+        value = np.concatenate([value, np.zeros((uniform.array_length - len(value),
+                                                 *value.shape[1:]), value.dtype)])
+    elif value.ndim == 2 and value.shape[0] == value.shape[1]:
         value = value.T
     uniform.write(np.ascontiguousarray(value).tobytes())
 
@@ -126,6 +133,36 @@ class Renderer:
             ctx.front_face = "cw" if obj_uniforms.mirrored else "ccw"
             self._vao(program, id(obj.layout)).render(moderngl.TRIANGLES)
         ctx.front_face = "ccw"
+
+    def draw_wireframe(self, fbo: moderngl.Framebuffer, uniforms: FrameUniforms, *,
+                       viewport: tuple[int, int, int, int] | None = None,
+                       color=WIRE_COLOR) -> None:
+        """Every triangle's edges over what draw() left in `fbo` (the viewer's W key).
+
+        Polygon mode LINE over the same buffers; polygon offset pulls the edges towards the
+        eye so they win the depth test against their own, coplanar triangles (no z-fighting),
+        while edges behind nearer surfaces stay hidden."""
+        if self.prepared is None:
+            raise RuntimeError("Renderer.draw_wireframe before set_scene")
+        ctx = self.ctx
+        fbo.use()
+        fbo.viewport = viewport or (0, 0, *uniforms.size)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+        ctx.depth_func = "<="
+        program = self.programs.get("wireframe.vert", "wireframe.frag", {})
+        self._write(program, uniforms.values)
+        program["u_wire_color"].value = tuple(float(c) for c in color)
+        ctx.wireframe = True
+        ctx.polygon_offset = WIRE_POLYGON_OFFSET
+        try:
+            for obj, obj_uniforms in zip(self.prepared.objects, uniforms.objects, strict=True):
+                self._write(program, obj_uniforms.values)
+                self._vao(program, id(obj.layout)).render(moderngl.TRIANGLES)
+        finally:
+            ctx.wireframe = False
+            ctx.polygon_offset = (0.0, 0.0)
+            ctx.depth_func = "<"
 
     def clear(self, fbo: moderngl.Framebuffer, background=None, viewport=None) -> None:
         """Background colour and depth 1. (Integer attachments are not cleared here: glClear

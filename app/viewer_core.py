@@ -1,0 +1,315 @@
+"""The viewer without its window: scene, state, camera, drawing and screenshots for one context.
+
+The window (app/viewer.py) only turns events into calls here and shows `present()`'s image;
+everything else runs the same under a headless context, which is how the tests drive it.
+The 3D image is drawn into an offscreen 8-bit target of the window's size, exactly as
+``shadelab render`` draws a PNG, then copied to the window; the HUD and panel are drawn on
+the window afterwards, so a screenshot (a read of the target) never contains them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from app import api
+from app.capture import metadata
+from app.errors import ShadelabError
+from app.gpu.offscreen import OffscreenTarget, parking_framebuffer, renderer_string
+from app.gpu.renderer import Renderer
+from app.orbit import OrbitCamera
+from app.prepared import MeshCache, PreparedScene, prepare_scene
+from app.scene import Camera, Scene
+from app.shading import MODE_NAMES, MODES
+from app.uniforms import FrameUniforms, frame_uniforms
+from app.viewer_hud import listed
+from app.viewer_shot import save_new_png, screenshot_stem
+from app.viewer_state import Effect, ViewerState, prune, restage
+from app.viewer_timing import FrameTimer
+
+MESSAGE_SECONDS = 6.0
+MAX_PANEL_FOV = 120.0  # degrees: the comparison panels' widened field of view stops here
+ERROR_SECONDS = 12.0
+
+
+@dataclass(frozen=True)
+class View:
+    mode: str
+    viewport: tuple[int, int, int, int]  # x, y (GL: from the bottom), width, height
+    uniforms: FrameUniforms
+
+
+@dataclass(frozen=True)
+class Message:
+    text: str
+    error: bool
+    until: float  # time.monotonic() after which the HUD drops it
+
+
+def comparison_viewports(size: tuple[int, int], count: int) -> list[tuple[int, int, int, int]]:
+    """`count` side-by-side viewports tiling the width exactly (no gaps, no overlap)."""
+    width, height = size
+    edges = [round(i * width / count) for i in range(count + 1)]
+    return [(edges[i], 0, edges[i + 1] - edges[i], height) for i in range(count)]
+
+
+def panel_camera(camera: Camera, aspect: float) -> Camera:
+    """The comparison view's camera: the same eye, target and up; in a panel narrower than
+    it is tall the vertical field of view widens until the panel's width spans the camera's
+    fov_y, so what the single view frames stays in every (narrow) panel."""
+    if aspect >= 1.0:
+        return camera
+    half = math.atan(math.tan(math.radians(camera.fov_y) / 2) / aspect)
+    return replace(camera, fov_y=min(MAX_PANEL_FOV, math.degrees(2 * half)))
+
+
+@dataclass(frozen=True)
+class Loaded:
+    path: str | None
+    prepared: PreparedScene
+    cache: MeshCache  # the viewer's own: dropped whole on reload, pruned on edits
+
+
+def load_for_view(path) -> Loaded:
+    """The CPU half of opening a scene (no GL): load and prepare, or raise ShadelabError.
+    A fresh cache each time, so a reload reads the files again."""
+    cache = MeshCache()
+    scene = api.load(path, cache=cache)
+    return Loaded(None if path is None else str(path), prepare_scene(scene, cache), cache)
+
+
+def scene_name(scene: Scene) -> str:
+    return Path(scene.source).name if scene.source else "default scene"
+
+
+class ViewerCore:
+    """One viewer session on a moderngl context: load, act, frame, present, screenshot."""
+
+    def __init__(self, ctx, *, samples: int = 0, screenshot_dir: str | Path = "screenshots"):
+        self.ctx = ctx
+        self.samples = samples
+        self.screenshot_dir = Path(screenshot_dir)
+        self.renderer = Renderer(ctx)
+        self.renderer_string = renderer_string(ctx)
+        self.timer = FrameTimer(ctx, self.renderer_string)
+        self.cache = MeshCache()
+        self.path: str | None = None
+        self.state: ViewerState | None = None
+        self.orbit: OrbitCamera | None = None
+        self.prepared: PreparedScene | None = None
+        self.size = (0, 0)
+        self.target: OffscreenTarget | None = None
+        self._resolved_fbo = None  # with MSAA: the resolved 8-bit image, copied to the window
+        self.message: Message | None = None
+        self.last_views: list[View] = []
+        self.quit_requested = False
+        self.screenshots: list[Path] = []
+        self._screenshot_pending = False
+        self._staged_scene: Scene | None = None  # the last edited scene that staged cleanly
+
+    # ------------------------------------------------------------------ scenes
+    def open(self, path, mode: str | None = None) -> None:
+        """Load a scene file, mesh file or builtin (None: the bundled scene) and show it.
+        Raises ShadelabError; the display state (mode, toggles) carries over."""
+        self.show(load_for_view(path), mode)
+
+    def show(self, loaded: Loaded, mode: str | None = None) -> None:
+        scene = loaded.prepared.scene
+        self.state = (ViewerState.for_scene(scene, mode) if self.state is None
+                      else replace(self.state, scene=scene))
+        if self.orbit is None or self.orbit.home_camera != scene.camera:
+            self.orbit = OrbitCamera(scene.camera)  # a reload of the same camera keeps the view
+        self.cache, self.path, self.prepared = loaded.cache, loaded.path, None
+        self._stage(loaded.prepared)
+
+    def drop(self, path) -> bool:
+        """A file dropped on the window: shown if it loads, else its error goes to the HUD."""
+        try:
+            self.open(path)
+        except Exception as exc:  # noqa: BLE001 - a bad file must never close the viewer
+            # A ShadelabError names the file it blames (maybe a mesh the scene refers to).
+            text = (f"cannot load: {exc}" if isinstance(exc, ShadelabError)
+                    else f"cannot load {path}: {type(exc).__name__}: {exc}")
+            self.say(text, error=True)
+            return False
+        self.say(f"loaded {path}")
+        return True
+
+    def _stage(self, prepared: PreparedScene) -> None:
+        """Make `prepared` current: upload (old buffers released), drop unused meshes."""
+        if self.state.light_angle:
+            prepared = restage(prepared, self.state.displayed_scene(prepared.center), self.cache)
+        self.renderer.set_scene(prepared)
+        self.prepared = prepared
+        self._staged_scene = self.state.scene
+        prune(self.cache, prepared.scene)
+
+    def restage(self) -> None:
+        """After a scene edit: restage, or keep the last good scene and say why not."""
+        try:
+            self._stage(restage(self.prepared, self.state.scene, self.cache))
+        except ShadelabError as exc:
+            self.state.scene = self._staged_scene
+            self.say(str(exc), error=True)
+
+    # ------------------------------------------------------------------ actions
+    def act(self, action: str) -> Effect:
+        """One key-map action, carried out."""
+        return self.handle(self.state.apply(action))
+
+    def handle(self, effect: Effect) -> Effect:
+        if effect & (Effect.SCENE | Effect.MESH):
+            self.restage()
+        if effect & Effect.MESH:
+            self.say(f"crease angle {listed(self.state.crease_angles, '°')}, normals "
+                     f"{listed(self.state.normals)}: {self.prepared.vertex_count:,} layout "
+                     "vertices")
+        if effect & Effect.RESET_CAMERA:
+            self.orbit.reset()
+        if effect & Effect.RELOAD:
+            self.reload()
+        if effect & Effect.SCREENSHOT:
+            self._screenshot_pending = True  # taken after the next frame is drawn
+        if effect & Effect.QUIT:
+            self.quit_requested = True
+        return effect
+
+    def reload(self) -> None:
+        try:
+            self.open(self.path)
+        except ShadelabError as exc:
+            self.say(f"reload failed: {exc}", error=True)
+            return
+        self.say("reloaded from disk")
+
+    def say(self, text: str, error: bool = False) -> None:
+        """A HUD message (also printed, so a log shows what happened)."""
+        seconds = ERROR_SECONDS if error else MESSAGE_SECONDS
+        self.message = Message(text, error, time.monotonic() + seconds)
+        print(f"shadelab: {'error: ' if error else ''}{text}", file=sys.stderr, flush=True)
+
+    def current_message(self) -> Message | None:
+        if self.message and time.monotonic() > self.message.until:
+            self.message = None
+        return self.message
+
+    # ------------------------------------------------------------------ frames
+    def resize(self, size: tuple[int, int]) -> None:
+        """The window's framebuffer size; 0 on a side (minimised) means nothing is drawn."""
+        size = (max(0, int(size[0])), max(0, int(size[1])))
+        if size == self.size and (self.target is not None or 0 in size):
+            return
+        self._release_target()
+        self.size = size
+        if 0 in size:
+            return
+        self.target = OffscreenTarget(self.ctx, size, self.samples, analysis=False)
+        if self.samples:
+            self._resolved_fbo = self.ctx.framebuffer([self.target.resolved_color8])
+
+    @property
+    def drawable(self) -> bool:
+        return self.target is not None and self.prepared is not None
+
+    def camera(self) -> Camera:
+        return self.orbit.camera()
+
+    def views(self) -> list[View]:
+        """What is drawn: one mode full size, or every mode side by side (same camera)."""
+        state = self.state
+        modes = MODE_NAMES if state.compare else (state.mode,)
+        camera = self.camera()
+        viewports = comparison_viewports(self.size, len(modes))
+        if state.compare:
+            camera = panel_camera(camera, viewports[0][2] / viewports[0][3])
+        return [View(mode, viewport, frame_uniforms(
+                    self.prepared, camera, viewport[2:], term_view=state.term_view,
+                    show_normals=state.show_normals))
+                for mode, viewport in zip(modes, viewports, strict=True)]
+
+    def frame(self, seconds: float = 0.0) -> bool:
+        """Advance the animation by `seconds` and draw the 3D image; False if nothing could
+        be drawn (minimised, no scene)."""
+        if not self.drawable:
+            return False
+        if self.state.advance(seconds):
+            self.restage()
+        views = self.last_views = self.views()
+        self.timer.measure(lambda: self._draw(views))
+        if self._screenshot_pending:
+            self._screenshot_pending = False
+            self._screenshot(views)
+        return True
+
+    def _draw(self, views: list[View]) -> None:
+        fbo = self.target.msaa_fbo or self.target.fbo
+        background = self.prepared.scene.render.background
+        for view in views:
+            self.renderer.draw(fbo, view.uniforms, view.mode, viewport=view.viewport,
+                               background=background)
+            if self.state.wireframe:
+                self.renderer.draw_wireframe(fbo, view.uniforms, viewport=view.viewport)
+
+    def present(self, window_fbo) -> None:
+        """Copy the last drawn 3D image to the window's framebuffer (HUD goes on top)."""
+        if not self.drawable:
+            return
+        source = self.target.fbo
+        if self.samples:
+            self.ctx.copy_framebuffer(self._resolved_fbo, self.target.msaa_fbo)
+            source = self._resolved_fbo
+        self.ctx.copy_framebuffer(window_fbo, source)
+
+    def image(self):
+        """The displayed 3D image, (H, W, 3) uint8, row 0 at the top."""
+        return self.target.read()["color8"]
+
+    # ------------------------------------------------------------------ screenshots
+    def _screenshot(self, views: list[View]) -> None:
+        modes = ",".join(view.mode for view in views)
+        meta = metadata(self.prepared, views[0].uniforms, modes, "gl", self.renderer_string)
+        meta["size"] = "{}x{}".format(*self.size)
+        meta["viewer"] = json.dumps({
+            "viewports": [list(view.viewport) for view in views],
+            "term_view": self.state.term_view, "normals_as_colour": self.state.show_normals,
+            "wireframe": self.state.wireframe, "light_angle": self.state.light_angle,
+            "samples": self.samples})
+        stem = screenshot_stem(Path(scene_name(self.prepared.scene)).stem,
+                               "compare" if len(views) > 1 else views[0].mode,
+                               len(self.screenshots) + 1)
+        try:
+            path = save_new_png(self.screenshot_dir, stem, self.image(), meta)
+        except ShadelabError as exc:
+            self.say(f"screenshot failed: {exc}", error=True)
+            return
+        self.screenshots.append(path)
+        self.say(f"screenshot {path}")
+
+    # ------------------------------------------------------------------ HUD facts
+    def mode_label(self) -> str:
+        if self.state.compare:
+            return "Comparison: " + " | ".join(MODES[m].label for m in MODE_NAMES)
+        return MODES[self.state.mode].label
+
+    def title(self) -> str:
+        return f"shadelab: {self.mode_label()} - {scene_name(self.prepared.scene)}"
+
+    # ------------------------------------------------------------------ cleanup
+    def _release_target(self) -> None:
+        if self._resolved_fbo is not None:
+            parking_framebuffer(self.ctx).use()
+            self._resolved_fbo.release()
+            self._resolved_fbo = None
+        if self.target is not None:
+            self.target.release()
+            self.target = None
+
+    def release(self) -> None:
+        self._release_target()
+        self.renderer.release()
+        self.timer.release()
+        self.prepared = None
