@@ -1,0 +1,100 @@
+"""Per-frame cost of a draw: warm-up, then the median of repeated runs, and buffer sizes.
+
+Each run is GLEngine.draw (target clear + every object, no readback) followed by ctx.finish()
+before the clock is read. Wall time is the measure on software rasterisers (llvmpipe's
+GL_TIME_ELAPSED reads ~27x low: it counts per-tile work); on hardware GL timer queries are
+recorded as well and become the measure.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from app.layout import Layout
+from app.scene import MAX_LIGHTS
+from app.uniforms import FrameUniforms
+
+SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe", "swiftshader")
+
+
+def is_software(renderer: str) -> bool:
+    return any(name in renderer.lower() for name in SOFTWARE_RENDERERS)
+
+
+def general_uniforms(uniforms: FrameUniforms) -> FrameUniforms:
+    """The general program declares every light array with MAX_LIGHTS entries (counts at run
+    time) and moderngl writes only whole arrays, so pad the per-light arrays with zeros.
+    (Renderer.draw(general=True) does not pad them itself.)"""
+    values = {}
+    for name, value in uniforms.values.items():
+        if name.startswith(("u_point_", "u_dir_")) and np.ndim(value) == 2:
+            padded = np.zeros((MAX_LIGHTS, value.shape[1]), value.dtype)
+            padded[:len(value)] = value
+            value = padded
+        values[name] = value
+    return replace(uniforms, values=values)
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One thing to time: a prepared scene, its uniforms, a mode, which program."""
+
+    key: object
+    prepared: object
+    uniforms: FrameUniforms
+    mode: str
+    general: bool = False
+
+
+def time_draws(engine, draws: list[Draw], *, warmup: int, repeats: int) -> dict:
+    """Milliseconds per frame for each draw: median, min and max of `repeats` runs after
+    `warmup` runs. The draws are timed round-robin, so a burst of load from other processes
+    on shared cores falls on all of them alike rather than on one."""
+    ctx = engine.ctx
+    use_queries = not is_software(engine.renderer_string)
+    draws = [replace(d, uniforms=general_uniforms(d.uniforms)) if d.general else d
+             for d in draws]
+    for d in draws:  # compiles and caches the program, uploads buffers, warms caches
+        for _ in range(warmup):
+            engine.draw(d.prepared, d.uniforms, d.mode, general=d.general)
+    ctx.finish()
+    wall = {d.key: [] for d in draws}
+    gpu = {d.key: [] for d in draws}
+    for _ in range(repeats):
+        for d in draws:
+            query = ctx.query(time=True) if use_queries else None
+            start = time.perf_counter()
+            if query is not None:
+                with query:
+                    engine.draw(d.prepared, d.uniforms, d.mode, general=d.general)
+            else:
+                engine.draw(d.prepared, d.uniforms, d.mode, general=d.general)
+            ctx.finish()
+            wall[d.key].append((time.perf_counter() - start) * 1e3)
+            if query is not None:
+                gpu[d.key].append(query.elapsed / 1e6)
+    return {d.key: _summary(gpu[d.key] if use_queries else wall[d.key], wall[d.key],
+                            "gpu-timer" if use_queries else "wall") for d in draws}
+
+
+def _summary(measure, wall, source) -> dict:
+    measure = np.asarray(measure)
+    return {"median": float(np.median(measure)), "min": float(measure.min()),
+            "max": float(measure.max()), "wall_median": float(np.median(wall)),
+            "source": source, "repeats": int(measure.size)}
+
+
+def buffer_bytes(layout: Layout) -> int:
+    """Vertex buffer (interleaved float32 attributes) plus index buffer (uint32)."""
+    vertex = sum(a.size * 4 for a in (layout.position, layout.normal, layout.face_normal,
+                                      layout.face_centroid))
+    return int(vertex + layout.indices.size * 4)
+
+
+def geometry_cost(prepared) -> dict:
+    """Faces, layout vertices and GPU buffer bytes of a prepared scene."""
+    return {"faces": prepared.face_count, "vertices": prepared.vertex_count,
+            "buffer_bytes": sum(buffer_bytes(obj.layout) for obj in prepared.objects)}
