@@ -14,6 +14,9 @@ import numpy as np
 # The overlap check compares every pair of a concave polygon's triangles; beyond this many
 # corners it is refused rather than left to run for minutes.
 MAX_CONCAVE_CORNERS = 1024
+# A polygon this far out of its plane (relative to its size) has no one right triangulation:
+# it keeps trimesh's fan, as other tools do. "Concave" is a question for flat polygons.
+BENT_FRACTION = 0.01
 # Cross products of centred 2D edge vectors carry rounding of ~eps * extent**2; 1e-12 * extent**2
 # (thousands of ulps) absorbs it while staying far below any feature a file could mean.
 _REL_TOL = 1e-12
@@ -61,8 +64,8 @@ def triangulate_faces(positions: np.ndarray, polygons) -> np.ndarray:
 def triangulate_polygons(corner_positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(n, k, 3) corners of n k-gons -> ((n, k-2, 3) corner indices 0..k-1, (n,) fanned mask).
 
-    `fanned[i]` is True where polygon i got trimesh's fan (convex or degenerate), so a caller
-    that lets trimesh triangulate only needs to replace the others.
+    `fanned[i]` is True where polygon i got trimesh's fan (convex, degenerate or bent out of
+    its plane), so a caller that lets trimesh triangulate only needs to replace the others.
     """
     corners = np.asarray(corner_positions, dtype=np.float64)
     n, k = corners.shape[:2]
@@ -70,15 +73,16 @@ def triangulate_polygons(corner_positions: np.ndarray) -> tuple[np.ndarray, np.n
     triangles = np.broadcast_to(fan, (n, k - 2, 3)).copy()
     if k == 3 or n == 0:
         return triangles, np.ones(n, dtype=bool)
-    x, y, degenerate = _project_to_plane(corners)
-    concave = ~degenerate & ~_is_simple_convex(x, y)
+    x, y, degenerate, bent = _project_to_plane(corners)
+    concave = ~degenerate & ~bent & ~_is_simple_convex(x, y)
     for i in np.flatnonzero(concave):  # the rare concave ones only; convex ones stay vectorised
         triangles[i] = _ear_clip(x[i], y[i], int(i))
     return triangles, ~concave
 
 
 def _project_to_plane(corners: np.ndarray):
-    """2D coordinates in each polygon's Newell plane, oriented so its area is positive."""
+    """(x, y) in each polygon's Newell plane, oriented so its area is positive; which
+    polygons are degenerate (no plane) and which bent (out of plane by over BENT_FRACTION)."""
     centred = corners - corners.mean(axis=1, keepdims=True)
     area_vector = np.cross(centred, np.roll(centred, -1, axis=1)).sum(axis=1)  # 2 * area * n
     length = np.linalg.norm(area_vector, axis=1)
@@ -92,7 +96,8 @@ def _project_to_plane(corners: np.ndarray):
     v = np.cross(normal, u)  # (u, v, normal) right-handed: the polygon runs counter-clockwise
     x = np.einsum("nkc,nc->nk", centred, u)
     y = np.einsum("nkc,nc->nk", centred, v)
-    return x, y, degenerate
+    height = np.abs(np.einsum("nkc,nc->nk", centred, normal)).max(axis=1)
+    return x, y, degenerate, height > BENT_FRACTION * extent
 
 
 def _is_simple_convex(x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -118,6 +118,16 @@ def test_degenerate_polygons_are_fanned_and_left_to_the_zero_area_filter():
     assert fanned[0] and triangles.shape == (1, 3, 3)
 
 
+def test_polygons_bent_far_out_of_their_plane_keep_the_fan():
+    """Concavity is a question for flat polygons; a strongly folded one (polygonfaces.obj)
+    keeps the conventional fan rather than an ear clipping of its squashed projection."""
+    folded = np.array([[-5, 0, 5], [5, 0, 5], [5, 0, -5], [-5, 0, -5], [0, 5, -5]], float)
+    triangles, fanned = triangulate_polygons(folded[None])
+    assert fanned[0] and triangles[0].tolist() == [[0, 1, 2], [0, 2, 3], [0, 3, 4]]
+    slightly = plane_embed(L_SHAPE) + np.array([0, 0, 1e-4]) * np.arange(6)[:, None]
+    assert not triangulate_polygons(slightly[None])[1][0]  # still ear-clipped
+
+
 def test_triangulate_faces_mixes_sizes_and_keeps_global_indices():
     positions = np.vstack([plane_embed(L_SHAPE), plane_embed([(5, 5), (6, 5), (6, 6)])])
     polygons = [np.arange(6), [6, 7, 8]]
