@@ -91,6 +91,10 @@ def assemble(clip, indices, varyings, width: int, height: int) -> Primitives:
         triangle = np.concatenate([triangle, slow[fan_poly]])
         order = np.argsort(triangle, kind="stable")  # primitive order decides depth ties
         corners, triangle = corners[order], triangle[order]
+    # A corner inside every plane can still project to inf/NaN (w = 0 at the origin): drop.
+    projected = (np.isfinite(window).all(axis=1) & np.isfinite(inv_w))[corners].all(axis=1)
+    if not projected.all():
+        corners, triangle = corners[projected], triangle[projected]
     return Primitives(window, inv_w, varyings, corners, triangle)
 
 

@@ -19,6 +19,7 @@ from app.reference.coverage import Setup, covered_pixels, snap, triangle_setup
 DEPTH_BITS = 24  # moderngl depth attachments are always GL_DEPTH_COMPONENT24
 DEPTH_MAX = (1 << DEPTH_BITS) - 1
 _NO_FRAGMENT = np.iinfo(np.int64).max
+CHUNK_FRAGMENTS = 1 << 17  # winning fragments interpolated per batch: bounded temporaries
 
 
 def quantize_depth(z_window) -> np.ndarray:
@@ -77,10 +78,7 @@ class RasterTarget:
         self.face.flat[pixel] = face
 
         y, x = np.divmod(pixel, self.width)
-        z = _eval_plane(depth_plane[row], x, y)
-        weights, inv_w = _perspective_weights(prims, setup, geometry, row, x, y)
-        values = np.einsum("mc,mck->mk", weights,
-                           prims.varyings[prims.corners[setup.piece[row]]].astype(np.float64))
+        z, inv_w, values = _interpolate(prims, setup, geometry, depth_plane, row, x, y)
         smooth_out, start = {}, 0
         for name, k in zip(names, widths, strict=True):
             smooth_out[name] = values[:, start:start + k]
@@ -169,6 +167,21 @@ def _eval_plane(plane: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Plane value at pixel centres (x + 0.5, y + 0.5); the same arithmetic in every pass."""
     dx, dy = x + 0.5 - plane[:, 3], y + 0.5 - plane[:, 4]
     return plane[:, 0] + plane[:, 1] * dx + plane[:, 2] * dy
+
+
+def _interpolate(prims, setup, geometry, depth_plane, row, x, y):
+    """Window z, 1/w and perspective-correct varyings of the winning fragments, in batches."""
+    z = np.empty(len(row))
+    inv_w = np.empty(len(row))
+    values = np.empty((len(row), prims.varyings.shape[1]))
+    for start in range(0, len(row), CHUNK_FRAGMENTS):
+        part = slice(start, start + CHUNK_FRAGMENTS)
+        r, px, py = row[part], x[part], y[part]
+        z[part] = _eval_plane(depth_plane[r], px, py)
+        weights, inv_w[part] = _perspective_weights(prims, setup, geometry, r, px, py)
+        corner_values = prims.varyings[prims.corners[setup.piece[r]]].astype(np.float64)
+        values[part] = np.einsum("mc,mck->mk", weights, corner_values)
+    return z, inv_w, values
 
 
 def _perspective_weights(prims, setup, geometry, row, x, y):
