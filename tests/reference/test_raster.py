@@ -308,3 +308,21 @@ def test_buffers_are_in_gl_orientation_and_clear():
     assert target.face[0, 0] == 0 and target.face[-1, 0] == -1  # row 0 is the bottom
     target.clear()
     assert (target.face == -1).all() and (target.depth == 1.0).all()
+
+
+def test_degenerate_positions_are_dropped_without_floating_point_errors():
+    inside = [[0.5, 0, 0, 1], [0, 0.5, 0, 1]]
+    cases = {
+        "w = 0 at the origin (inside every plane, projects to NaN)": [[0, 0, 0, 0]] + inside,
+        "NaN coordinate": [[np.nan, 0, 0, 1]] + inside,
+        "infinite coordinate": [[np.inf, 0, 0, 1]] + inside,
+        "all corners beyond one plane": [[5, 5, 0, 1], [6, 5, 0, 1], [5, 6, 0, 1]],
+    }
+    with np.errstate(all="raise"):  # the reference must not trip over its own inf/NaN
+        for name, clip in cases.items():
+            frags = RasterTarget(SIZE, SIZE).draw(np.array(clip, np.float32), [[0, 1, 2]])
+            assert len(frags) == 0, name
+        # A corner at w = 0 off the origin is outside some plane: clipped, and drawn.
+        frags = RasterTarget(SIZE, SIZE).draw(
+            np.array([[0.1, 0.1, 0.5, 0]] + inside, np.float32), [[0, 1, 2]])
+        assert len(frags) > 0 and np.isfinite(frags.z).all() and np.isfinite(frags.inv_w).all()
