@@ -85,7 +85,7 @@ def _run(app: ViewerApp, frames: int | None) -> None:
             count += 1
             if frames is not None and count >= frames:
                 wnd.close()
-            budget = 1.0 / (MAX_FPS if app.core.drawable else HIDDEN_FPS)
+            budget = 1.0 / (MAX_FPS if app.core.drawable and wnd.visible else HIDDEN_FPS)
             time.sleep(max(0.0, budget - (time.perf_counter() - started)))
     finally:
         app.shutdown()
@@ -119,6 +119,8 @@ class ViewerApp(mglw.WindowConfig):
         core = self.core
         if core.quit_requested:
             self.wnd.close()
+            return
+        if not self.wnd.visible:  # minimised: nothing to see, nothing drawn
             return
         core.resize(self.wnd.buffer_size)  # cheap when unchanged; 0 x 0 when minimised
         drawn = core.frame(frame_time)
