@@ -19,7 +19,9 @@ import numpy as np
 PLANES = ((0, -1), (0, 1), (1, -1), (1, 1), (2, 1), (2, -1))
 
 # The LLVM viewport path computes the multiply-add with lp_build_fmuladd, which LLVM fuses
-# into an FMA on FMA-capable CPUs; the clipper's C code (no -mfma) rounds twice.
+# into an FMA on FMA-capable CPUs (tests/reference/test_raster_vs_gl.py probes it); the
+# clipper's C code (draw_pipe_clip.c interp, built without -mfma) rounds twice. Either only
+# decides a vertex that lands within one rounding of a half-subpixel boundary.
 VIEWPORT_FMA = True
 CLIPPER_FMA = False
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from app.layout import PROVOKING_CORNER
 from app.reference.clip import Primitives, assemble
-from app.reference.coverage import Setup, covered_pixels, snap, triangle_setup
+from app.reference.coverage import SUBPIXEL, Setup, covered_pixels, snap, triangle_setup
 
 DEPTH_BITS = 24  # moderngl depth attachments are always GL_DEPTH_COMPONENT24
 DEPTH_MAX = (1 << DEPTH_BITS) - 1
@@ -141,7 +141,7 @@ def _interpolation_geometry(prims: Primitives, setup: Setup) -> np.ndarray:
     geometry = prims.window[corners, :2].astype(np.float64)
     degenerate = _edges(geometry)[2] == 0
     if degenerate.any():
-        snapped = snap(prims.window[corners[degenerate], :2]) / 256.0 + 0.5
+        snapped = snap(prims.window[corners[degenerate], :2]) / SUBPIXEL + 0.5
         geometry[degenerate] = snapped
     return geometry
 
