@@ -3,7 +3,8 @@
 A corner is one (face, slot) pair: corner c = 3 * face + slot. Smooth normals average face
 normals over groups of corners: with crease splitting, a group is the fan of corners around
 one welded vertex that are joined across edges whose dihedral angle is at most the crease
-angle; each group becomes one output vertex.
+angle; each group becomes one output vertex. Edges shared by three or more faces, boundary
+edges and edges between inconsistently wound faces join nothing.
 """
 
 from __future__ import annotations
@@ -78,10 +79,13 @@ def face_geometry(positions: np.ndarray, faces: np.ndarray):
     cross, aa, bb, ab = triangle_vectors(positions, faces)
     double_area = np.sqrt(np.einsum("ij,ij->i", cross, cross))
     normals = cross / np.where(double_area > 0, double_area, 1.0)[:, None]
-    # all pairs of a triangle's edges have the same |cross|: one arctan2 per corner, with the
-    # dots a.b at corner 0, (-a).(b - a) at 1 and (-b).(a - b) at 2
-    dots = np.stack([ab, aa - ab, bb - ab], axis=1)
-    angles = np.arctan2(double_area[:, None], dots)
+    # all pairs of a triangle's edges have the same |cross|, so arctan2(|cross|, dot) gives
+    # each angle (accurate for any shape); dots a.b at corner 0 and (-a).(b - a) at corner 1;
+    # the third is what remains of pi (to a few ulps of pi)
+    angles = np.empty((len(faces), 3))
+    angles[:, 0] = np.arctan2(double_area, ab)
+    angles[:, 1] = np.arctan2(double_area, aa - ab)
+    angles[:, 2] = np.maximum(np.pi - angles[:, 0] - angles[:, 1], 0.0)
     return normals, double_area, angles
 
 
@@ -115,6 +119,8 @@ def edge_pairs(faces: np.ndarray, vertex_count: int):
         pair_start = np.flatnonzero(same & alone[:-2] & alone[2:])
         first, second = order[pair_start], order[pair_start + 1]
     opposite = np.take(start, first) == np.take(end, second)
+    if opposite.all():
+        return first, second, watertight
     return first[opposite], second[opposite], watertight
 
 
@@ -133,44 +139,95 @@ def _sorted_with_order(key: np.ndarray, key_limit: int) -> tuple[np.ndarray, np.
 def crease_groups(faces, face_normals, crease_angle, vertex_count):
     """(group id per corner, group count, watertight, welded vertex of each group).
 
-    Groups are numbered by their first corner; with crease_angle 180 they are the vertices.
+    Group v < vertex_count is (the first fan of) welded vertex v; fans split off by creases
+    follow as groups vertex_count, vertex_count + 1, ... With crease_angle 180 (never split)
+    the groups are exactly the welded vertices.
     """
     first, second, watertight = edge_pairs(faces, vertex_count)
-    if crease_angle >= 180.0:  # never split
-        return faces.ravel(), vertex_count, watertight, np.arange(vertex_count)
+    corner_vertex = faces.ravel()
+    unsplit = corner_vertex, vertex_count, watertight, np.arange(vertex_count)
+    if crease_angle >= 180.0:
+        return unsplit
     # angle <= crease  <=>  chord |n1 - n2| <= 2 sin(crease / 2) for unit normals; the chord
     # (unlike the dot product) is accurate for nearly parallel normals
-    chord = np.take(face_normals, first // 3, axis=0) - np.take(face_normals, second // 3, axis=0)
+    face_a, face_b = first // 3, second // 3
+    chord_squared = np.zeros(len(first))
+    for column in face_normals.T.copy():  # 1-D gathers: faster than gathering (n, 3) rows
+        difference = np.take(column, face_a)
+        difference -= np.take(column, face_b)
+        chord_squared += difference * difference
     limit = 2 * np.sin(min(np.radians(crease_angle) + ANGLE_TOLERANCE, np.pi) / 2)
-    joined = np.einsum("ij,ij->i", chord, chord) <= limit**2
-    first, second = first[joined], second[joined]
+    joined = chord_squared <= limit**2
+    if not joined.all():
+        first, second = first[joined], second[joined]
     # Across edge `first` (a->b) the corner at a continues as the corner at a in the other
     # face, next(second); likewise the corner at b, next(first), continues as `second`. This
     # rotation about each vertex is one-to-one, so the fans are its paths and cycles.
     corners = np.arange(faces.size)
     next_corner = corners.reshape(-1, 3)[:, [1, 2, 0]].ravel()
-    after_second, after_first = np.take(next_corner, second), np.take(next_corner, first)
     successor = corners.copy()
-    successor[first] = after_second
-    successor[second] = after_first
-    predecessor = corners.copy()
-    predecessor[after_second] = first
-    predecessor[after_first] = second
-    label = _fan_minimum(successor, predecessor, faces, all_cycles=len(first) * 2 == faces.size)
-    roots = label == corners  # each fan's smallest corner
-    group = np.take(np.cumsum(roots) - 1, label)
-    return group, int(roots.sum()), watertight, faces.ravel()[roots]
+    successor[first] = np.take(next_corner, second)
+    successor[second] = np.take(next_corner, first)
+    valence = np.bincount(corner_vertex, minlength=vertex_count)
+    several = ~_one_fan_vertices(successor, corner_vertex, valence)
+    if not several.any():  # every vertex is one closed fan (a smooth closed mesh): no split
+        return unsplit
+    return _split_fans(successor, corner_vertex, valence, several, watertight)
 
 
-def _fan_minimum(successor, predecessor, faces, all_cycles: bool):
+WALK_LIMIT = 16  # vertices with more corners go straight to the general fan search
+
+
+def _one_fan_vertices(successor, corner_vertex, valence):
+    """Vertices whose corners form a single closed fan, found by walking the rotation from
+    one corner of every vertex at once: first back at the start after `valence` steps."""
+    vertex_count = len(valence)
+    start = np.empty(vertex_count, dtype=np.int64)
+    start[corner_vertex] = np.arange(len(corner_vertex))  # any one corner per vertex
+    one_fan = np.zeros(vertex_count, dtype=bool)
+    returned = valence > WALK_LIMIT  # those are left to the general search
+    current = start.copy()
+    for step in range(1, min(int(valence.max()), WALK_LIMIT) + 1):
+        current = np.take(successor, current)
+        back = current == start
+        one_fan |= back & ~returned & (valence == step)
+        returned |= back
+    return one_fan
+
+
+def _split_fans(successor, corner_vertex, valence, several, watertight):
+    """Fans of the vertices that are not one closed fan, by pointer doubling on their
+    corners only; each such vertex keeps its id for its first fan, the others are added."""
+    vertex_count = len(valence)
+    subset = np.flatnonzero(several[corner_vertex])  # their corners; fans never leave them
+    local = np.empty(len(corner_vertex), dtype=np.int64)
+    local[subset] = np.arange(len(subset))
+    successor = np.take(local, np.take(successor, subset))
+    own = np.arange(len(subset))
+    linked = successor != own
+    predecessor = own.copy()
+    predecessor[successor[linked]] = own[linked]
+    longest = int(valence[several].max())
+    label = _fan_minimum(successor, predecessor, longest, all_cycles=bool(linked.all()))
+    roots = np.flatnonzero(label == own)  # each fan's smallest corner, ascending
+    root_vertex = np.take(corner_vertex, np.take(subset, roots))
+    primary = np.zeros(len(roots), dtype=bool)
+    primary[np.unique(root_vertex, return_index=True)[1]] = True  # smallest root per vertex
+    root_group = np.where(primary, root_vertex, vertex_count + np.cumsum(~primary) - 1)
+    group = corner_vertex.copy()
+    group[subset] = np.take(root_group, np.searchsorted(roots, label))
+    added = root_vertex[~primary]
+    return (group, vertex_count + len(added), watertight,
+            np.concatenate([np.arange(vertex_count), added]))
+
+
+def _fan_minimum(successor, predecessor, longest: int, all_cycles: bool):
     """Smallest corner id in each corner's fan, by pointer doubling in both directions.
 
-    After j rounds each corner has seen 2**j - 1 steps either way. A fan has at most as many
-    corners as its vertex: a path of L corners needs L - 1 steps, a cycle L // 2 (every
-    corner is on a cycle when every corner has a successor).
+    After j rounds each corner has seen 2**j - 1 steps either way. A fan has at most
+    `longest` corners: a path of L corners needs L - 1 steps, a cycle L // 2.
     """
     label = np.arange(len(successor))
-    longest = int(np.bincount(faces.ravel()).max())
     steps = longest // 2 if all_cycles else longest - 1
     reach = 0
     while reach < steps:
@@ -201,9 +258,10 @@ def group_normals(group, group_count, face_normals, weights):
                                    weights=(weights * face_normals[:, axis:axis + 1]).ravel())
                        for axis in range(3)], axis=1)
     total = np.bincount(group, weights=weights.ravel(), minlength=group_count)
-    unit, valid = unit_rows(summed)
+    # sums of unit vectors times weights bounded by the coordinate limit: no overflow here
     length = np.sqrt(np.einsum("ij,ij->i", summed, summed))
-    cancelled = ~valid | ~(length > CANCELLED * total)
+    cancelled = ~(length > CANCELLED * total)
+    unit = summed / np.where(cancelled, 1.0, length)[:, None]
     if cancelled.any():
         unit[cancelled] = face_normals[first_occurrence(group, group_count)[cancelled] // 3]
     return unit, int(cancelled.sum())
