@@ -32,7 +32,7 @@ from app.viewer_state import Effect, ViewerState, prune, restage
 from app.viewer_timing import FrameTimer
 
 MESSAGE_SECONDS = 6.0
-MAX_PANEL_FOV = 120.0  # degrees: the comparison panels' widened field of view stops here
+MAX_PANEL_FOV = 150.0  # degrees: the comparison panels' widened field of view stops here
 ERROR_SECONDS = 12.0
 
 
@@ -57,13 +57,15 @@ def comparison_viewports(size: tuple[int, int], count: int) -> list[tuple[int, i
     return [(edges[i], 0, edges[i + 1] - edges[i], height) for i in range(count)]
 
 
-def panel_camera(camera: Camera, aspect: float) -> Camera:
-    """The comparison view's camera: the same eye, target and up; in a panel narrower than
-    it is tall the vertical field of view widens until the panel's width spans the camera's
-    fov_y, so what the single view frames stays in every (narrow) panel."""
-    if aspect >= 1.0:
+def panel_camera(camera: Camera, window_size: tuple[int, int],
+                 panel_size: tuple[int, int]) -> Camera:
+    """The comparison view's camera: the same eye, target and up, with the vertical field of
+    view widened so that each (narrower) panel spans the single view's full width: every
+    panel shows what the single view shows, at the panel's scale, and more above and below."""
+    widen = (window_size[0] / window_size[1]) / (panel_size[0] / panel_size[1])
+    if widen <= 1.0:
         return camera
-    half = math.atan(math.tan(math.radians(camera.fov_y) / 2) / aspect)
+    half = math.atan(math.tan(math.radians(camera.fov_y) / 2) * widen)
     return replace(camera, fov_y=min(MAX_PANEL_FOV, math.degrees(2 * half)))
 
 
@@ -225,7 +227,7 @@ class ViewerCore:
         camera = self.camera()
         viewports = comparison_viewports(self.size, len(modes))
         if state.compare:
-            camera = panel_camera(camera, viewports[0][2] / viewports[0][3])
+            camera = panel_camera(camera, self.size, viewports[0][2:])
         return [View(mode, viewport, frame_uniforms(
                     self.prepared, camera, viewport[2:], term_view=state.term_view,
                     show_normals=state.show_normals))

@@ -7,12 +7,14 @@ the widget is released, not on every frame of a drag.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from imgui_bundle import imgui
 
 from app.scene import NORMAL_SOURCES, SPECULAR_FORMS
 from app.shading import MODE_NAMES, MODES, TERM_VIEWS
 
-PANEL_WIDTH = 330
+PANEL_WIDTH = 340
 SHININESS_RANGE = (0.0, 2000.0)
 LIGHT_RANGE = 100.0  # drag limits for light positions, in scene-radius units
 
@@ -33,9 +35,10 @@ class Panel:
                                   imgui.WindowFlags_.no_saved_settings)
         if expanded:
             self._display(core)
-            self._material(core)
+            index = self._object(core.state)
+            self._material(core, index)
+            self._mesh(core, index)
             self._lights(core)
-            self._mesh(core)
             self._actions(core)
         imgui.end()
 
@@ -62,18 +65,17 @@ class Panel:
         if changed:
             core.handle(state.set_specular_form(SPECULAR_FORMS[index]))
 
-    def _material(self, core) -> None:
+    def _material(self, core, index: int) -> None:
         state = core.state
         if not imgui.collapsing_header("material", imgui.TreeNodeFlags_.default_open):
             return
-        index = self._object(state)
         material = state.scene.objects[index].material
         for key in ("ka", "kd", "ks"):
             changed, value = imgui.color_edit3(key, list(getattr(material, key)),
                                                imgui.ColorEditFlags_.float)
             if changed:
                 core.handle(state.set_material(index, **{key: value}))
-        changed, alpha = imgui.slider_float("shininess (+/-)", material.shininess,
+        changed, alpha = imgui.slider_float("shininess", material.shininess,
                                             *SHININESS_RANGE, "%.1f",
                                             imgui.SliderFlags_.logarithmic)
         if changed:
@@ -84,8 +86,10 @@ class Panel:
         objects = state.scene.objects
         self.object_index = min(self.object_index, len(objects) - 1)
         if len(objects) > 1:
-            names = [f"{i + 1}: {obj.mesh[-28:]}" for i, obj in enumerate(objects)]
-            _, self.object_index = imgui.combo("object", self.object_index, names)
+            names = [f"{i + 1}: {_short(obj.mesh)}" for i, obj in enumerate(objects)]
+            changed, self.object_index = imgui.combo("object", self.object_index, names)
+            if changed:
+                self.crease_angle = None
         return self.object_index
 
     def _lights(self, core) -> None:
@@ -113,11 +117,10 @@ class Panel:
                 core.handle(state.set_light(i, **{key: value}))
             imgui.pop_id()
 
-    def _mesh(self, core) -> None:
+    def _mesh(self, core, index: int) -> None:
         state = core.state
         if not imgui.collapsing_header("mesh", imgui.TreeNodeFlags_.default_open):
             return
-        index = self._object(state)
         obj = state.scene.objects[index]
         changed, choice = imgui.combo("normals", NORMAL_SOURCES.index(obj.normals),
                                       list(NORMAL_SOURCES))
@@ -125,7 +128,7 @@ class Panel:
             core.handle(state.set_normals(NORMAL_SOURCES[choice], index))
         if self.crease_angle is None:
             self.crease_angle = obj.crease_angle
-        _, self.crease_angle = imgui.slider_float("crease angle ([ ])", self.crease_angle,
+        _, self.crease_angle = imgui.slider_float("crease angle", self.crease_angle,
                                                   0.0, 180.0, "%.0f°")
         if imgui.is_item_deactivated_after_edit():  # re-prepare once, on release
             core.handle(state.set_crease_angle(self.crease_angle, index))
@@ -142,3 +145,10 @@ class Panel:
                 core.act(action)
             imgui.same_line()
         imgui.new_line()
+
+
+def _short(spec: str) -> str:
+    """'builtin:icosphere?subdivisions=1' -> 'icosphere', '/a/b/bunny.ply' -> 'bunny.ply'."""
+    if spec.startswith("builtin:"):
+        return spec[len("builtin:"):].split("?")[0]
+    return Path(spec).name

@@ -200,7 +200,7 @@ def test_viewer_window_keys_screenshots_and_clean_exit(tmp_path):
     assert text["mode"] == ",".join(MODE_NAMES)
     scene = api.load(scene_path())
     viewports = comparison_viewports(SIZE, len(MODE_NAMES))
-    camera = panel_camera(scene.camera, viewports[0][2] / viewports[0][3])
+    camera = panel_camera(scene.camera, SIZE, viewports[0][2:])
     prepared = api.prepare(scene)
     for mode, (x, _, width, height) in zip(MODE_NAMES, viewports, strict=True):
         panel = api.render(prepared, mode, (width, height), camera=camera,

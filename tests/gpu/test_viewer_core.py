@@ -91,7 +91,7 @@ def test_comparison_view_is_three_renders_side_by_side(core):
     assert text["mode"] == ",".join(MODE_NAMES)
     viewports = comparison_viewports(core.size, 3)
     assert [v[2] for v in viewports] == [40, 40, 40]
-    camera = panel_camera(core.prepared.scene.camera, 40 / 60)
+    camera = panel_camera(core.prepared.scene.camera, core.size, (40, 60))
     assert camera.fov_y > core.prepared.scene.camera.fov_y  # narrow panels see more
     for mode, (x, _, width, height) in zip(MODE_NAMES, viewports, strict=True):
         panel = api.render(core.prepared, mode, (width, height), camera=camera,
