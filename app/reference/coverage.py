@@ -45,7 +45,7 @@ def triangle_setup(window: np.ndarray, corners: np.ndarray, width: int, height: 
     y_sub = snap(window[corners, 1])
     area = ((x_sub[:, 1] - x_sub[:, 0]) * (y_sub[:, 2] - y_sub[:, 0])
             - (y_sub[:, 1] - y_sub[:, 0]) * (x_sub[:, 2] - x_sub[:, 0]))
-    keep = area != 0  # zero snapped area: no fragments, whatever the float area
+    keep = (area != 0) & _float_area_usable(window[corners, :2])
     if cull == "back":
         keep &= area > 0
     elif cull == "front":
@@ -95,6 +95,24 @@ def covered_pixels(setup: Setup, chunk: int = CHUNK_CANDIDATES
             inside &= (edges[:, k] + local_x * edges[:, 3 + k] + local_y * edges[:, 6 + k]) > 0
         row = row[inside]
         yield row, setup.origin_x[row] + local_x[inside], setup.origin_y[row] + local_y[inside]
+
+
+def _float_area_usable(corner_xy: np.ndarray) -> np.ndarray:
+    """(P,) whether llvmpipe's plane setup gets a finite 1/area (lp_state_setup.c init_args).
+
+    The setup divides by the float32 area of the unsnapped corners (less the pixel-centre
+    offset, flushed to zero when subnormal); at 0 every plane is NaN, and a NaN depth fails
+    every depth test, so the piece draws nothing even where its snapped area is not zero.
+    The float64 area the reference interpolates with must not be 0 either.
+    """
+    centred = corner_xy - np.float32(0.5)  # (P, 3, 2) float32
+    d01 = centred[:, 0] - centred[:, 1]
+    d20 = centred[:, 2] - centred[:, 0]
+    area32 = d01[:, 0] * d20[:, 1] - d20[:, 0] * d01[:, 1]
+    wide = corner_xy.astype(np.float64)
+    e1, e2 = wide[:, 1] - wide[:, 0], wide[:, 2] - wide[:, 0]
+    area64 = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return (np.abs(area32) >= np.finfo(np.float32).tiny) & (area64 != 0)
 
 
 def _ceil_div(value: np.ndarray, divisor: int) -> np.ndarray:

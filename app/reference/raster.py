@@ -14,7 +14,7 @@ import numpy as np
 
 from app.layout import PROVOKING_CORNER
 from app.reference.clip import Primitives, assemble
-from app.reference.coverage import SUBPIXEL, Setup, covered_pixels, snap, triangle_setup
+from app.reference.coverage import Setup, covered_pixels, triangle_setup
 
 DEPTH_BITS = 24  # moderngl depth attachments are always GL_DEPTH_COMPONENT24
 DEPTH_MAX = (1 << DEPTH_BITS) - 1
@@ -132,18 +132,8 @@ def _checked_inputs(clip, indices, smooth, flat):
 
 
 def _interpolation_geometry(prims: Primitives, setup: Setup) -> np.ndarray:
-    """(S, 3, 2) float64 window x, y per piece corner: unsnapped, as llvmpipe's plane setup.
-
-    A piece whose float area is exactly 0 while its snapped area is not (a sliver that snapping
-    opened up) would give infinite gradients; it is interpolated on its snapped corners.
-    """
-    corners = prims.corners[setup.piece]
-    geometry = prims.window[corners, :2].astype(np.float64)
-    degenerate = _edges(geometry)[2] == 0
-    if degenerate.any():
-        snapped = snap(prims.window[corners[degenerate], :2]) / SUBPIXEL + 0.5
-        geometry[degenerate] = snapped
-    return geometry
+    """(S, 3, 2) float64 window x, y per piece corner: unsnapped, as llvmpipe's plane setup."""
+    return prims.window[prims.corners[setup.piece], :2].astype(np.float64)
 
 
 def _edges(corner_xy: np.ndarray):

@@ -133,6 +133,21 @@ def test_sliver_that_snaps_to_zero_area_has_no_fragments():
     assert pixels(frags) == box(range(2, 12), [2])
 
 
+FLOAT_COLLINEAR = [(2.5, 2.5), (3.5, 2.5 + 2 / 1024), (4.5, 2.5 + 4 / 1024)]
+
+
+def test_triangle_with_zero_float_area_draws_nothing_although_its_snapped_area_is_not():
+    # Exactly collinear in float; snapped, the middle corner's y (0.5 subpixel) rounds to 0
+    # and the last one's (1.0) to 1: area 256 subpixels^2, and pixel (2, 2) sits on a winning
+    # corner. llvmpipe's plane setup divides by the float area: NaN depth, which fails the
+    # depth test (tests/reference/test_raster_vs_gl.py checks this against llvmpipe).
+    assert _float_area(FLOAT_COLLINEAR) == 0
+    x_sub = np.rint((np.array(FLOAT_COLLINEAR) - 0.5) * 256)
+    (x0, y0), (x1, y1), (x2, y2) = x_sub
+    assert (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0) == 256
+    assert len(coverage(FLOAT_COLLINEAR)[1]) == 0
+
+
 def test_orientation_and_culling_come_from_the_snapped_area():
     # Counter-clockwise in float, clockwise once snapped: the apex (0.4 subpixel up) snaps
     # below the snapped line from (2.5, 2.5) to (10.5, 2.5 + 1/256).

@@ -37,6 +37,7 @@ from app.reference.coverage import snap
 from app.reference.raster import RasterTarget
 from app.reference.vertex import mat_vec_f32
 from app.transforms import look_at, perspective
+from tests.reference.test_raster import FLOAT_COLLINEAR, SIZE, clip_at
 
 pytestmark = pytest.mark.gl
 
@@ -379,6 +380,18 @@ def test_coplanar_redraw_loses_as_on_llvmpipe(llvmpipe):
     assert (target.face >= 0).sum() > 500
     assert np.array_equal(gl_face, target.face)
     assert target.face.max() < SECOND_DRAW_OFFSET
+
+
+def test_zero_float_area_draws_nothing_as_on_llvmpipe(llvmpipe):
+    clip = clip_at(FLOAT_COLLINEAR)
+    zeros = np.zeros((3, 4), np.float32)
+    gl = GLRaster(llvmpipe, SIZE, SIZE)
+    try:
+        gl.draw(clip, [[0, 1, 2]], zeros, zeros)
+        assert (gl.read()["face"] == -1).all()
+    finally:
+        gl.release()
+    assert len(RasterTarget(SIZE, SIZE).draw(clip, [[0, 1, 2]])) == 0
 
 
 def _fitted_clip(local, size):
