@@ -10,7 +10,6 @@ the window afterwards, so a screenshot (a read of the target) never contains the
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from dataclasses import dataclass, replace
@@ -25,22 +24,15 @@ from app.orbit import OrbitCamera
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.scene import Camera, Scene
 from app.shading import MODE_NAMES, MODES
-from app.uniforms import FrameUniforms, frame_uniforms
+from app.uniforms import frame_uniforms
 from app.viewer_hud import listed
 from app.viewer_shot import save_new_png, screenshot_stem
 from app.viewer_state import Effect, ViewerState, prune, restage
 from app.viewer_timing import FrameTimer
+from app.viewer_views import View, comparison_viewports, panel_camera
 
-MESSAGE_SECONDS = 6.0
-MAX_PANEL_FOV = 150.0  # degrees: the comparison panels' widened field of view stops here
+MESSAGE_SECONDS = 6.0  # how long the HUD shows a message
 ERROR_SECONDS = 12.0
-
-
-@dataclass(frozen=True)
-class View:
-    mode: str
-    viewport: tuple[int, int, int, int]  # x, y (GL: from the bottom), width, height
-    uniforms: FrameUniforms
 
 
 @dataclass(frozen=True)
@@ -48,25 +40,6 @@ class Message:
     text: str
     error: bool
     until: float  # time.monotonic() after which the HUD drops it
-
-
-def comparison_viewports(size: tuple[int, int], count: int) -> list[tuple[int, int, int, int]]:
-    """`count` side-by-side viewports tiling the width exactly (no gaps, no overlap)."""
-    width, height = size
-    edges = [round(i * width / count) for i in range(count + 1)]
-    return [(edges[i], 0, edges[i + 1] - edges[i], height) for i in range(count)]
-
-
-def panel_camera(camera: Camera, window_size: tuple[int, int],
-                 panel_size: tuple[int, int]) -> Camera:
-    """The comparison view's camera: the same eye, target and up, with the vertical field of
-    view widened so that each (narrower) panel spans the single view's full width: every
-    panel shows what the single view shows, at the panel's scale, and more above and below."""
-    widen = (window_size[0] / window_size[1]) / (panel_size[0] / panel_size[1])
-    if widen <= 1.0:
-        return camera
-    half = math.atan(math.tan(math.radians(camera.fov_y) / 2) * widen)
-    return replace(camera, fov_y=min(MAX_PANEL_FOV, math.degrees(2 * half)))
 
 
 @dataclass(frozen=True)

@@ -21,8 +21,9 @@ from app.gpu import renderer as renderer_module
 from app.gpu.offscreen import OffscreenTarget
 from app.shading import MODE_NAMES
 from app.uniforms import frame_uniforms
-from app.viewer_core import ViewerCore, comparison_viewports, load_for_view, panel_camera
+from app.viewer_core import ViewerCore, load_for_view
 from app.viewer_hud import hud_lines
+from app.viewer_views import comparison_viewports, panel_camera
 
 SPHERE = "builtin:icosphere?subdivisions=2"
 CUBE = "builtin:cube"
