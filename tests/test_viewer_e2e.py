@@ -1,9 +1,9 @@
 """The viewer in a real window (issue 5): Xvfb, `shadelab view`, driven by xdotool.
 
-Keys 1, 2, 3, C, W and S are sent to the window; the screenshots must exist, differ where
-the mode differs, and equal `shadelab render` of the same scene, mode and size within 1 LSB
-(the window draws through GLX, the render through EGL: both llvmpipe, and the issue's
-contract allows one step of the 8-bit output between two driver paths). Esc must end the
+Keys 1, 2, 3, C, W and S are sent to the window, and it is resized; the screenshots must
+exist, differ where the mode differs, and equal `shadelab render` of the same scene, mode and
+size within 1 LSB (the window draws through GLX, the render through EGL: both llvmpipe, and
+the issue's contract allows one step of the 8-bit output between two driver paths). Esc must end the
 process with status 0. Every wait is bounded; the viewer and Xvfb are killed however the
 test ends.
 """
@@ -36,6 +36,7 @@ pytestmark = [
 ]
 
 SIZE = (384, 256)  # divisible by 3: the comparison panels are 128 x 256
+RESIZED = (300, 200)
 START_SECONDS = 60  # imports, mesh preparation and the first JIT-compiled frame
 STEP_SECONDS = 20
 
@@ -140,6 +141,18 @@ class Session:
         assert len(new) == 1, new
         return new.pop()
 
+    def resized_screenshot(self, size) -> Path:
+        """Resize the window, then screenshot until one has the new size (the resize event
+        reaches the viewer a frame or two later)."""
+        self.xdotool("windowsize", self.window, str(size[0]), str(size[1]))
+        wanted = "{}x{}".format(*size)
+        for _ in range(10):
+            path = self.screenshot()
+            if read_png(path)[1]["size"] == wanted:
+                return path
+            path.unlink()
+        self.fail(f"the viewer never drew at {wanted}")
+
     def pngs(self) -> set[Path]:
         if not self.shots.is_dir():
             return set()
@@ -168,6 +181,9 @@ def test_viewer_window_keys_screenshots_and_clean_exit(tmp_path):
         shots["compare"] = session.screenshot()
         session.key("w")  # wireframe on: not in the title, so the next shot must differ
         shots["wireframe"] = session.screenshot()
+        session.key("w")
+        session.select("3", "Phong")
+        shots["resized"] = session.resized_screenshot(RESIZED)
         session.key("Escape")
         try:
             status = session.proc.wait(timeout=STEP_SECONDS)
@@ -181,17 +197,17 @@ def test_viewer_window_keys_screenshots_and_clean_exit(tmp_path):
 
     images = {name: read_png(path) for name, path in shots.items()}
     assert len(set(shots.values())) == len(shots)  # a new file every time
-    for mode in MODE_NAMES:
-        image, text = images[mode]
-        assert image.shape == (SIZE[1], SIZE[0], 3)
-        assert text["mode"] == mode and text["size"] == "{}x{}".format(*SIZE)
-        rendered_path = tmp_path / f"render-{mode}.png"
+    for name, mode, size in [*((m, m, SIZE) for m in MODE_NAMES), ("resized", "phong", RESIZED)]:
+        image, text = images[name]
+        assert image.shape == (size[1], size[0], 3)
+        assert text["mode"] == mode and text["size"] == "{}x{}".format(*size)
+        rendered_path = tmp_path / f"render-{name}.png"
         assert cli_main(["render", scene_path(), "-o", str(rendered_path), "--mode", mode,
-                         "--size", "{}x{}".format(*SIZE)]) == 0
+                         "--size", "{}x{}".format(*size)]) == 0
         rendered, render_text = read_png(rendered_path)
         assert set(render_text) <= set(text)
         assert text["camera"] == render_text["camera"]
-        assert np.abs(image - rendered).max() <= 1, mode
+        assert np.abs(image - rendered).max() <= 1, name
     for i, a in enumerate(MODE_NAMES):
         for b in MODE_NAMES[:i]:
             assert np.count_nonzero(images[a][0] != images[b][0]) > 0, (a, b)
