@@ -70,9 +70,8 @@ def _colour_from_vertex(frags, front, lighting, two_sided):
 
 
 def _colour_per_fragment(frags, front, lighting, two_sided):
-    """phong.frag: renormalise, fall back to the face normal, flip for back faces."""
-    face_normal = normalize_or(frags.flat["v_face_normal_view"].astype(F64), Z_AXIS)
-    normal = normalize_or(frags.smooth["v_normal_view"], face_normal)
+    """phong.frag: renormalise, fall back to the (unit) face normal, flip for back faces."""
+    normal = normalize_or(frags.smooth["v_normal_view"], frags.flat["v_face_normal_view"])
     if two_sided:
         normal = np.where(front[:, None], normal, -normal)
     return lighting.shaded_output(frags.smooth["v_position_view"], normal)
