@@ -67,7 +67,8 @@ class Plan:
     surfaces: tuple[Surface, ...]
     sizes: tuple[tuple[int, int], ...]
     warmup: int
-    repeats: int
+    repeats: int  # timed runs per pass
+    passes: int  # visits of every timing block (the median pools all passes)
     program_level: int  # sphere subdivisions for specialised-vs-general
     specular_level: int  # sphere subdivisions for stable-vs-naive
     shininess: tuple[float, ...]  # stable-vs-naive exponents
@@ -81,7 +82,7 @@ FULL = Plan(
     name="full",
     surfaces=(Surface("sphere", "subdivisions", tuple(range(8)), SPHERE_CAMERA),
               Surface("torus", "sections", (8, 16, 32, 64, 128, 256, 512), TORUS_CAMERA)),
-    sizes=((256, 256), (512, 512), (1024, 1024)), warmup=3, repeats=15,
+    sizes=((256, 256), (512, 512), (1024, 1024)), warmup=2, repeats=5, passes=3,
     program_level=5, specular_level=7, shininess=(32.0, 512.0, 4096.0, 20000.0),
     heatmap_values={"sphere": 2, "torus": 32}, mach_level=1,
     meshes=("bunny.off", "spot_triangulated.obj"), mesh_loop_levels=2)
@@ -90,7 +91,7 @@ QUICK = Plan(
     name="quick",
     surfaces=(Surface("sphere", "subdivisions", tuple(range(7)), SPHERE_CAMERA),
               Surface("torus", "sections", (8, 16, 32, 64, 128), TORUS_CAMERA)),
-    sizes=((128, 128), (256, 256)), warmup=2, repeats=7,
+    sizes=((128, 128), (256, 256)), warmup=1, repeats=4, passes=2,
     program_level=4, specular_level=5, shininess=(32.0, 4096.0, 20000.0),
     heatmap_values={"sphere": 2, "torus": 32}, mach_level=1,
     meshes=("bunny.off",), mesh_loop_levels=2)

@@ -118,7 +118,7 @@ def bench_main(args) -> int:
         gl={"renderer": engine.renderer_string,
             "timing": "wall" if is_software(engine.renderer_string) else "gpu-timer"},
         settings={"plan": plan.name, "sizes": [list(s) for s in plan.sizes],
-                  "warmup": plan.warmup, "repeats": plan.repeats,
+                  "warmup": plan.warmup, "repeats": plan.repeats, "passes": plan.passes,
                   "highlight_fraction": HIGHLIGHT_FRACTION, "percentile": PERCENTILE,
                   "budgets_lsb": list(BUDGETS_LSB),
                   "meshes_dir": None if meshes_dir is None else str(meshes_dir)},

@@ -33,6 +33,16 @@ def _save(fig, path: Path) -> Path:
     return atomic_write(path, lambda f: f.write(buffer.getvalue()))
 
 
+def _plain_log_axes(ax) -> None:
+    """Log axes labelled 1, 2, 5, 10, 20, ... rather than 2x10^1 (the minor labels collide)."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+        axis.set_minor_formatter(NullFormatter())
+
+
 def _faces_label(faces: int) -> str:
     return f"{faces / 1000:.3g}k" if faces >= 1000 else str(faces)
 
@@ -72,6 +82,7 @@ def error_vs_time(sweeps: list[dict], path: Path, sizes=None) -> Path:
                 ax.axhline(budget, color="grey", ls=":", lw=0.8)
             ax.set_xscale("log")
             ax.set_yscale("log")
+            _plain_log_axes(ax)
             ax.set_xlabel("time per frame, ms (median)")
             ax.set_ylabel("99th-percentile error, 8-bit LSB")
             ax.set_title(f"{surface}, {size[0]}x{size[1]} (labels: faces)", fontsize=10)
@@ -87,7 +98,7 @@ def error_vs_faces(sweeps: list[dict], path: Path) -> Path:
     plt = _pyplot()
     surfaces, sizes = _groups(sweeps)
     fig, axes = plt.subplots(len(surfaces), 2, figsize=(11, 4.2 * len(surfaces)),
-                             squeeze=False)
+                             squeeze=False, layout="constrained")
     styles = ["-", "--", ":", "-."]
     panels = (("99th-percentile error, 8-bit LSB", lambda r: max(error_of(r), ZERO_FLOOR)),
               ("highlight RMS error, float", lambda r: r["error"]["highlight_float"]["rms"]))

@@ -141,14 +141,12 @@ def render_report(results: dict) -> str:
         f"- Machine: {m['cpu']}, {m['cores']} cores; {m['platform']}; Python {m['python']}, "
         f"NumPy {m['numpy']}",
         f"- GL renderer: {results['gl']['renderer']}",
-        f"- Timing: {TIMING_NOTE[results['gl']['timing']]} Warm-up {s['warmup']}, median of "
-        f"{s['repeats']} runs.", "",
-        "## The answer", "",
-        f"Cheapest method and tessellation whose 99th-percentile 8-bit error is within each "
-        f"budget ({', '.join(map(str, BUDGETS_LSB))} LSB), at {largest[0]}x{largest[1]}:", "",
-        *answer_sentences(headline), "",
-        "All sizes, and the stricter criterion (the maximum error over the compared pixels):",
-        "", *_answer_table(results["answers"]),
+        f"- Timing: {TIMING_NOTE[results['gl']['timing']]} The draws of one tessellation "
+        f"are timed round-robin; every block is visited {s['passes']} times (warm-up "
+        f"{s['warmup']}, then {s['repeats']} runs each time) and the median is over the "
+        f"{s['passes'] * s['repeats']} pooled runs.", "",
+        "The answer (the cheapest method and tessellation for each error budget) is the last "
+        "section.", "",
         "## How it is measured", "",
         "- **Ground truth** (`app/truth.py`): for every pixel centre (i + 0.5, j + 0.5) a float64 "
         "ray from the eye through the same perspective and view; the first hit of the true "
@@ -180,5 +178,11 @@ def render_report(results: dict) -> str:
                 [[t["case"], t["kind"], "{}x{}".format(*t["size"]), t["covered_pixels"],
                   f"{t['seconds']:.2f}"] for t in results["truth"]]),
         "## Sweep tables", "", *_sweep_tables(results["sweeps"]),
+        "## The answer", "",
+        f"Cheapest method and tessellation whose 99th-percentile 8-bit error is within each "
+        f"budget ({', '.join(map(str, BUDGETS_LSB))} LSB), at {largest[0]}x{largest[1]}:", "",
+        *answer_sentences(headline), "",
+        "All sizes, and the stricter criterion (the maximum error over the compared pixels):",
+        "", *_answer_table(results["answers"]),
     ]
     return "\n".join(lines).rstrip() + "\n"

@@ -13,7 +13,7 @@ import numpy as np
 from app.bench.cases import Plan, Surface
 from app.bench.metrics import error_stats
 from app.bench.stand_in import MeshCase
-from app.bench.timing import Draw, general_uniforms, geometry_cost, time_draws
+from app.bench.timing import Draw, general_uniforms, geometry_cost, time_blocks
 from app.frame import Frame, assert_finite
 from app.prepared import MeshCache, prepare_scene
 from app.shading import MODE_NAMES
@@ -67,13 +67,14 @@ class Runner:
         assert_finite(frame)
         return error_stats(frame, truth), frame
 
-    def time(self, draws: list[Draw]) -> dict:
-        return time_draws(self.engine, draws, warmup=self.plan.warmup,
-                          repeats=self.plan.repeats)
+    def time(self, *blocks: list[Draw]) -> dict:
+        return time_blocks(self.engine, list(blocks), warmup=self.plan.warmup,
+                           repeats=self.plan.repeats, passes=self.plan.passes,
+                           on_block=lambda: self.step("timing"))
 
     # ------------------------------------------------------------------ sweeps
     def sweep(self, surface: Surface) -> list[dict]:
-        records = []
+        records, blocks = [], []
         truths: dict[tuple, TruthImage] = {}
         for value in surface.values:
             prepared = prepare_scene(surface.scene(value, self.largest), self.cache)
@@ -85,21 +86,23 @@ class Runner:
                 key = tuple(size)
                 if key not in truths:  # the truth does not depend on the tessellation
                     truths[key] = self.truth(prepared, uniforms, surface.name)
-                frames, errors = {}, {}
+                frames = {}
                 for mode in MODE_NAMES:
-                    errors[mode], frames[mode] = self.evaluate(prepared, uniforms, mode,
-                                                               truths[key])
-                times = self.time([Draw(mode, prepared, uniforms, mode) for mode in MODE_NAMES])
-                for mode in MODE_NAMES:
+                    error, frames[mode] = self.evaluate(prepared, uniforms, mode, truths[key])
                     records.append({"surface": surface.name, "mesh": surface.spec(value),
                                     "parameter": {surface.parameter: value},
                                     **geometry, "normal_source": prepared.objects[0].mesh
                                     .normal_source, "vertex_normal_error_deg": normal_error,
-                                    "size": list(size), "mode": mode, "time_ms": times[mode],
-                                    "error": errors[mode]})
+                                    "size": list(size), "mode": mode, "error": error})
                     self.step(f"{surface.name} {surface.parameter}={value} {_size_key(size)} "
                               f"{mode}")
+                blocks.append([Draw((value, key, mode), prepared, uniforms, mode)
+                               for mode in MODE_NAMES])
                 self._keep(surface, value, size, truths[key], frames, geometry["faces"])
+        times = self.time(*blocks)
+        for record in records:
+            (value,) = record["parameter"].values()
+            record["time_ms"] = times[value, tuple(record["size"]), record["mode"]]
         return records
 
     def _keep(self, surface, value, size, truth, frames, faces) -> None:
@@ -188,8 +191,11 @@ class Runner:
 
 
 def task_count(plan: Plan, mesh_count: int) -> int:
-    sweeps = sum(len(s.values) for s in plan.surfaces) * len(plan.sizes) * len(MODE_NAMES)
-    return sweeps + 2 * len(MODE_NAMES) + 2 * len(plan.shininess) + mesh_count * len(MODE_NAMES)
+    """Progress steps: one per evaluated frame and one per timed block and pass."""
+    blocks = sum(len(s.values) for s in plan.surfaces) * len(plan.sizes)
+    evaluated = (blocks * len(MODE_NAMES) + 2 * len(MODE_NAMES) + 2 * len(plan.shininess)
+                 + mesh_count * len(MODE_NAMES))
+    return evaluated + (blocks + 2 + mesh_count) * plan.passes
 
 
 def run_plan(plan: Plan, engine, step, cases: list[MeshCase], cache: MeshCache

@@ -49,10 +49,10 @@ class Draw:
     general: bool = False
 
 
-def time_draws(engine, draws: list[Draw], *, warmup: int, repeats: int) -> dict:
-    """Milliseconds per frame for each draw: median, min and max of `repeats` runs after
-    `warmup` runs. The draws are timed round-robin, so a burst of load from other processes
-    on shared cores falls on all of them alike rather than on one."""
+def sample_draws(engine, draws: list[Draw], *, warmup: int, repeats: int) -> dict:
+    """Raw per-run milliseconds {key: (measure, wall)} for each draw, after `warmup` runs
+    each. The draws are timed round-robin, so a burst of load from other processes on shared
+    cores falls on all of them alike rather than on one."""
     ctx = engine.ctx
     use_queries = not is_software(engine.renderer_string)
     draws = [replace(d, uniforms=general_uniforms(d.uniforms)) if d.general else d
@@ -61,8 +61,7 @@ def time_draws(engine, draws: list[Draw], *, warmup: int, repeats: int) -> dict:
         for _ in range(warmup):
             engine.draw(d.prepared, d.uniforms, d.mode, general=d.general)
     ctx.finish()
-    wall = {d.key: [] for d in draws}
-    gpu = {d.key: [] for d in draws}
+    samples = {d.key: ([], []) for d in draws}
     for _ in range(repeats):
         for d in draws:
             query = ctx.query(time=True) if use_queries else None
@@ -73,11 +72,29 @@ def time_draws(engine, draws: list[Draw], *, warmup: int, repeats: int) -> dict:
             else:
                 engine.draw(d.prepared, d.uniforms, d.mode, general=d.general)
             ctx.finish()
-            wall[d.key].append((time.perf_counter() - start) * 1e3)
-            if query is not None:
-                gpu[d.key].append(query.elapsed / 1e6)
-    return {d.key: _summary(gpu[d.key] if use_queries else wall[d.key], wall[d.key],
-                            "gpu-timer" if use_queries else "wall") for d in draws}
+            wall = (time.perf_counter() - start) * 1e3
+            samples[d.key][0].append(query.elapsed / 1e6 if query is not None else wall)
+            samples[d.key][1].append(wall)
+    return samples
+
+
+def time_blocks(engine, blocks: list[list[Draw]], *, warmup: int, repeats: int,
+                passes: int, on_block=lambda: None) -> dict:
+    """Timing summaries for every draw of every block. Each block (draws sharing GPU buffers)
+    is timed round-robin; all blocks are visited `passes` times, `repeats` runs per pass, and
+    the median is over the pooled runs, so a slow spell of the machine spoils one pass of
+    some blocks instead of all runs of one block."""
+    pooled: dict = {}
+    for _ in range(passes):
+        for block in blocks:
+            for key, (measure, wall) in sample_draws(engine, block, warmup=warmup,
+                                                     repeats=repeats).items():
+                pooled.setdefault(key, ([], []))
+                pooled[key][0].extend(measure)
+                pooled[key][1].extend(wall)
+            on_block()
+    source = "wall" if is_software(engine.renderer_string) else "gpu-timer"
+    return {key: _summary(measure, wall, source) for key, (measure, wall) in pooled.items()}
 
 
 def _summary(measure, wall, source) -> dict:

@@ -73,7 +73,8 @@ def test_quick_report_states_machine_renderer_command_and_answer(quick_run):
     report = (out / "report.md").read_text()
     assert f"`{results['command']}`" in report
     assert results["gl"]["renderer"] in report and "cores" in report
-    answer = report.split("## The answer", 1)[1].split("##", 1)[0]
+    answer = report.split("\n## The answer\n", 1)[1]
+    assert "\n## " not in answer  # the report ends with the answer
     for budget in (1, 4, 16):
         assert f", {budget} LSB:" in answer
     for name in results["files"]:

@@ -85,7 +85,7 @@ def _minimal_results():
         "started_utc": "2026-01-01T00:00:00+00:00", "duration_s": 1.0,
         "machine": {"cpu": "x", "cores": 2, "platform": "p", "python": "3.11", "numpy": "2"},
         "gl": {"renderer": "llvmpipe", "timing": "wall"},
-        "settings": {"plan": "quick", "sizes": [[8, 8]], "warmup": 1, "repeats": 3,
+        "settings": {"plan": "quick", "sizes": [[8, 8]], "warmup": 1, "repeats": 3, "passes": 1,
                      "highlight_fraction": 0.1, "percentile": 99.0, "budgets_lsb": [1, 4, 16],
                      "meshes_dir": None},
         "truth": [{"case": "sphere", "kind": "analytic", "size": [8, 8], "covered_pixels": 30,
