@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from app.bezier_patches import PatchError, read_patches
 from app.errors import ShadelabError
 from app.mesh_limits import SizeError, check_ply, stl_is_binary
 from app.obj_text import ObjTextError, fixed_obj_text
@@ -57,7 +58,7 @@ def read_mesh_file(spec: str) -> RawMesh:
             raise
         except MemoryError:
             raise ShadelabError("is too large to load (out of memory)", spec) from None
-        except (SizeError, OffError, ObjTextError, PolygonError) as exc:
+        except (SizeError, OffError, ObjTextError, PolygonError, PatchError) as exc:
             raise ShadelabError(f"not a readable {kind.upper()} file: {exc}", spec) from None
         except Exception as exc:  # noqa: BLE001 - a third-party parser fed untrusted bytes
             raise ShadelabError(f"not a readable {kind.upper()} file "
@@ -133,6 +134,11 @@ def _read_ply(data: bytes, path: Path, kind: str) -> RawMesh:
     return RawMesh(positions, np.asarray(faces), loaded.get("vertex_normals"))
 
 
+def _read_patches(data: bytes, path: Path, kind: str) -> RawMesh:
+    positions, faces = read_patches(data)
+    return RawMesh(positions, faces)
+
+
 def _read_gltf(data: bytes, path: Path, kind: str) -> RawMesh:
     if DRACO in _gltf_extensions(data, kind) and importlib.util.find_spec("DracoPy") is None:
         _refuse_draco(str(path))
@@ -146,7 +152,7 @@ def _read_scene(data: bytes, path: Path, kind: str) -> RawMesh:
 
 
 _READERS = {"obj": _read_obj, "stl": _read_stl, "off": _read_off, "ply": _read_ply,
-            "glb": _read_gltf, "gltf": _read_gltf}
+            "glb": _read_gltf, "gltf": _read_gltf, "patches": _read_patches}
 
 
 # --- helpers ---------------------------------------------------------------------------------

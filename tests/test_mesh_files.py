@@ -56,11 +56,11 @@ EXPECTED = {
     "box_UTF16BE.obj": (12, 0, 8, True),
     "comments.off": (12, 0, 8, True),
     "Cube_quads.off": (12, 0, 8, True),
+    # Bezier patches, tessellated here (tests/test_bezier_patches.py checks the surface)
+    "newell_teapot.patches": (32 * 12 * 12 * 2 - 8 * 12, 0, 4657, False),
 }
 # file: the clear error it must give instead
-REFUSED = {
-    "newell_teapot.patches": "'.patches' is not a mesh format shadelab reads",
-}
+REFUSED = {}
 if not HAS_DRACO:
     REFUSED["2CylinderEngine_draco.gltf"] = "KHR_draco_mesh_compression"
 else:
@@ -102,7 +102,8 @@ def test_shared_mesh_loads_with_the_documented_counts(name):
 
 
 @pytest.mark.parametrize("name", sorted(set(EXPECTED) - {"concave_polygon.obj",
-                                                        "2CylinderEngine_draco.gltf"}))
+                                                        "2CylinderEngine_draco.gltf",
+                                                        "newell_teapot.patches"}))
 def test_shared_mesh_area_and_bounds_agree_with_trimesh_own_merge(name):
     """trimesh's own scene flattening (node transforms and all) as a second route to the
     same surface; its fan is right for every polygon in these files but the concave one."""
@@ -237,7 +238,8 @@ PLY_HEADER = ("ply\nformat {fmt} 1.0\nelement vertex {v}\nproperty float x\nprop
      "v -0.809 -0.588 0\nf 1 2 3 4 5\n", "line 6: polygon is self-intersecting"),
     ("empty.obj", "  \n", "is empty"),
     ("model.zip", b"PK\x03\x04" + bytes(40), "is an archive"),
-    ("model.patches", "1\n1,2,3\n", "'.patches' is not a mesh format"),
+    ("model.patches", "1\n1,2,3\n", "declares 1 patches, more than 8 bytes hold"),
+    ("model.mesh3d", "1\n", "'.mesh3d' is not a mesh format shadelab reads"),
     ("noext", "v 0 0 0\n", "a file without an extension"),
 ])
 def test_bad_files_raise_one_error_naming_the_file(tmp_path, name, data, message):
