@@ -86,10 +86,16 @@ def _file_bytes(path: Path, spec: str) -> bytes:
 
 
 def _refuse_format(kind: str, spec: str) -> None:
-    readable = sorted((set(trimesh.available_formats()) - ARCHIVES - {"tar.gz", "tar.bz2"})
-                      | set(_READERS))
+    """Refuse what no reader handles; let through the other formats trimesh has loaders for."""
+    from trimesh.exchange.load import mesh_loaders, path_formats
+
+    faceless = {"xyz"} | set(path_formats())  # point clouds and 2D drawings
+    readable = sorted((set(mesh_loaders) & set(trimesh.available_formats()) | set(_READERS))
+                      - faceless - {"stl_ascii"})
     if kind in ARCHIVES:
         raise ShadelabError(f"'.{kind}' is an archive: unpack it and open the mesh inside", spec)
+    if kind in faceless:
+        raise ShadelabError(f"'.{kind}' files hold points or 2D lines, not faces to shade", spec)
     if kind not in readable:
         name = f"'.{kind}'" if kind else "a file without an extension"
         raise ShadelabError(f"{name} is not a mesh format shadelab reads "

@@ -241,6 +241,7 @@ PLY_HEADER = ("ply\nformat {fmt} 1.0\nelement vertex {v}\nproperty float x\nprop
     ("model.patches", "1\n1,2,3\n", "declares 1 patches, more than 8 bytes hold"),
     ("model.mesh3d", "1\n", "'.mesh3d' is not a mesh format shadelab reads"),
     ("noext", "v 0 0 0\n", "a file without an extension"),
+    ("cloud.xyz", "0 0 0\n1 0 0\n", "hold points or 2D lines, not faces"),
 ])
 def test_bad_files_raise_one_error_naming_the_file(tmp_path, name, data, message):
     path = write(tmp_path, name, data)
