@@ -144,6 +144,48 @@ def test_torus_cylinder_cube_and_cone_sizes():
     assert (cone.faces == apex[0]).any(axis=1).sum() == 16
 
 
+def signed_volume(positions, faces):
+    p = positions[faces]
+    return np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6
+
+
+@pytest.mark.parametrize("spec, volume", [
+    ("builtin:cube?size=2", 8.0),
+    ("builtin:cylinder?radius=1&height=2&sections=64", 2 * 64 / 2 * np.sin(2 * np.pi / 64)),
+    ("builtin:cone?radius=1&height=3&sections=64", 64 / 2 * np.sin(2 * np.pi / 64)),
+    ("builtin:torus?major=2&minor=0.5&sections=256&tube_sections=256", 2 * np.pi ** 2 * 2 * 0.25),
+    ("builtin:icosphere?subdivisions=5", 4 / 3 * np.pi),
+])
+def test_closed_builtins_wind_outwards(spec, volume):
+    # The signed volume is positive only when every face winds counter-clockwise seen from
+    # outside (an inward face subtracts its cone); the values are the shapes' own volumes
+    # (polygonal for the cylinder and cone, converging for the torus and sphere).
+    mesh = load_mesh(spec)
+    assert signed_volume(mesh.positions, mesh.faces) == pytest.approx(volume, rel=2e-3)
+
+
+def test_icosphere_is_trimeshs_construction():
+    trimesh = pytest.importorskip("trimesh")
+    ours = load_mesh("builtin:icosphere?subdivisions=4").positions
+    theirs = trimesh.creation.icosphere(subdivisions=4).vertices
+    assert len(ours) == len(theirs) == 10 * 4 ** 4 + 2
+    np.testing.assert_allclose(np.unique(ours.round(9), axis=0),
+                               np.unique(theirs.round(9), axis=0), atol=1e-12)
+
+
+def test_tube_is_an_open_outward_surface_and_sweeps():
+    from app.meshes import prepare_mesh
+
+    tube = load_mesh("builtin:tube?radius=1&height=2&sections=12")
+    assert len(tube.faces) == 24 and not prepare_mesh(tube).watertight
+    p = tube.positions[tube.faces]
+    normals = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    radial = p.mean(axis=1) * [1, 1, 0]
+    assert (np.einsum("ij,ij->i", normals, radial) > 0).all()  # outward
+    half = load_mesh("builtin:tube?sections=12&sweep=180")
+    assert len(half.positions) == 2 * 13 and (half.positions[:, 1] >= -1e-12).all()
+
+
 @pytest.mark.parametrize("spec, message", [
     ("builtin:teapot", "unknown builtin 'teapot'"),
     ("builtin:", "unknown builtin ''"),
