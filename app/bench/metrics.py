@@ -15,7 +15,6 @@ from app.truth import TruthImage
 
 HIGHLIGHT_FRACTION = 0.1  # highlight region: true specular >= this fraction of its peak
 PERCENTILE = 99.0
-LSB = 1.0 / 255.0
 
 
 def pixel_errors(frame: Frame, truth: TruthImage) -> dict[str, np.ndarray]:
