@@ -19,14 +19,14 @@ PNG_COMPRESS_LEVEL = 1  # zlib level. 1024² sphere: level 1 36 ms, 199 KiB; 6: 
 def check_output_path(path: str | Path, kinds=OUTPUT_KINDS) -> Path:
     """Refuse an output we could not write, before any rendering work."""
     p = Path(path)
+    if p.is_dir():
+        raise ShadelabError("is a directory, not an output file", p)
     if p.suffix.lower() not in kinds:
         raise ShadelabError(f"unknown output type {p.suffix or '(none)'!r}; use "
                             f"{', '.join(kinds)}", p)
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise ShadelabError("output folder does not exist", parent)
-    if p.is_dir():
-        raise ShadelabError("is a directory", p)
     if not os.access(parent, os.W_OK):
         raise ShadelabError("output folder is not writable", parent)
     return p

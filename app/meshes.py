@@ -53,13 +53,15 @@ class PreparedMesh:
 
 def load_mesh(spec: str) -> MeshData:
     """Load a mesh file (any format trimesh reads) or a builtin ("builtin:torus?major=1")."""
-    from app import mesh_builtins, mesh_files  # trimesh is imported only when loading
+    from app import mesh_builtins
 
     if not isinstance(spec, str) or not spec.strip():
         raise ShadelabError(f"a mesh must be a file path or builtin:NAME, got {spec!r}")
     if mesh_builtins.is_builtin(spec):
         positions, faces = mesh_builtins.builtin_arrays(spec)
         return _validated(positions, faces, None, spec, ())
+    from app import mesh_files  # imports trimesh (~0.5 s with scipy): only for files
+
     raw = mesh_files.read_mesh_file(spec)
     return _validated(raw.positions, raw.faces, raw.normals, spec, raw.warnings)
 

@@ -1,0 +1,183 @@
+"""`shadelab render`: outputs, metadata, the triptych, atomic writes and bad input (issue 3)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from app import api
+from app.errors import ShaderError
+from app.shading import MODE_NAMES
+from tests.cli_util import REPO, assert_clean_error, run_cli
+
+SCENE = REPO / "assets" / "scenes" / "sphere.toml"
+SIZE = "96x64"
+
+
+def render_cli(tmp_path, name, *extra):
+    out = tmp_path / name
+    result = run_cli("render", SCENE, "-o", out, "--size", SIZE, *extra)
+    assert result.returncode == 0, result.stderr
+    return out
+
+
+def test_png_is_gl_8bit_with_metadata_chunks(tmp_path):
+    out = render_cli(tmp_path, "phong.png", "--mode", "phong")
+    image = Image.open(out)
+    assert image.size == (96, 64) and image.mode == "RGB"
+    text = image.text
+    assert text["mode"] == "phong" and text["scene"] == str(SCENE)
+    assert "llvmpipe" in text["renderer"] or text["renderer"]  # the GL renderer string
+    camera = json.loads(text["camera"])
+    assert camera["eye"] == [0.0, 0.6, 3.4] and camera["near"] < camera["far"]
+    material = json.loads(text["material"])
+    assert material[0]["shininess"] == 25.0 and material[0]["mesh"].startswith("builtin:")
+    # the PNG holds exactly the 8-bit image GL produced
+    frame = api.render(api.load(SCENE), "phong", (96, 64))
+    np.testing.assert_array_equal(np.asarray(image), frame.color8)
+
+
+def test_npz_holds_float_colour_depth_and_face_ids_row_0_at_the_top(tmp_path):
+    out = render_cli(tmp_path, "gouraud.npz", "--mode", "gouraud")
+    data = np.load(out)
+    color, depth, face = data["color"], data["depth"], data["face"]
+    assert color.shape == (64, 96, 3) and color.dtype == np.float32
+    assert depth.shape == face.shape == (64, 96)
+    assert depth.dtype == np.float32 and face.dtype == np.int32
+    assert np.isfinite(color).all() and np.isfinite(depth).all()
+    background = face < 0
+    assert background.any() and (~background).any()
+    assert (depth[background] == 1.0).all() and (depth[~background] < 1.0).all()
+    # The light is above and the camera slightly above: the sphere's top rows are brighter
+    # than its bottom rows only if row 0 is the top of the image.
+    rows = np.flatnonzero((~background).any(axis=1))
+    top, bottom = color[rows[:8]].sum(axis=2), color[rows[-8:]].sum(axis=2)
+    assert top[face[rows[:8]] >= 0].mean() > bottom[face[rows[-8:]] >= 0].mean()
+    assert json.loads(str(data["metadata"]))["mode"] == "gouraud"
+
+
+def test_npy_is_the_colour_alone(tmp_path):
+    out = render_cli(tmp_path, "flat.npy", "--mode", "flat")
+    color = np.load(out)
+    assert color.shape == (64, 96, 3) and color.dtype == np.float32
+
+
+def test_mode_all_is_three_labelled_panels_each_the_single_render(tmp_path):
+    out = render_cli(tmp_path, "all.png", "--mode", "all")
+    image = np.asarray(Image.open(out))
+    width, height = 96, 64
+    assert image.shape[1] == 3 * width
+    bar = image.shape[0] - height
+    assert bar > 0
+    for i, mode in enumerate(MODE_NAMES):
+        single = np.asarray(Image.open(render_cli(tmp_path, f"{mode}.png", "--mode", mode)))
+        np.testing.assert_array_equal(image[bar:, i * width:(i + 1) * width], single)
+        label = image[:bar, i * width:(i + 1) * width]
+        assert (label > 200).any(), f"no label text over the {mode} panel"
+    stacked = np.load(render_cli(tmp_path, "all.npz", "--mode", "all"))
+    assert stacked["color"].shape == (3, 64, 96, 3)
+    assert list(stacked["modes"]) == list(MODE_NAMES)
+    assert Image.open(out).text["mode"] == ",".join(MODE_NAMES)
+
+
+def test_no_path_renders_the_bundled_default_scene(tmp_path):
+    out = tmp_path / "default.png"
+    result = run_cli("render", "-o", out, "--size", "64x36")
+    assert result.returncode == 0, result.stderr
+    assert Image.open(out).text["scene"].endswith("default.toml")
+
+
+def test_mesh_files_and_builtins_get_a_fitted_scene(tmp_path, shared_meshes):
+    for path in (shared_meshes / "suzanne.obj", "builtin:torus?sections=12&tube_sections=8"):
+        out = tmp_path / "fitted.npz"
+        result = run_cli("render", path, "-o", out, "--size", "64x64")
+        assert result.returncode == 0, result.stderr
+        face = np.load(out)["face"]
+        covered = (face >= 0).mean()
+        assert 0.1 < covered < 0.9, "the fitted camera should frame the whole mesh"
+        assert (face[0] < 0).all() and (face[-1] < 0).all()  # nothing cut at the borders
+
+
+def test_msaa_samples_antialias_edges(tmp_path):
+    plain = np.asarray(Image.open(render_cli(tmp_path, "a.png", "--mode", "flat")), np.int16)
+    msaa = np.asarray(Image.open(render_cli(tmp_path, "b.png", "--mode", "flat",
+                                            "--samples", "4")), np.int16)
+    differs = np.abs(plain - msaa).max(axis=2) > 0
+    assert 0 < differs.mean() < 0.2  # only along edges
+
+
+@pytest.mark.parametrize("args, fragments", [
+    (["render", "missing.toml", "-o", "{tmp}/a.png"], ["missing.toml", "no such file"]),
+    (["render", "missing.ply", "-o", "{tmp}/a.png"], ["missing.ply"]),
+    (["render", "-o", "{tmp}/a.gif"], ["a.gif", "unknown output type"]),
+    (["render", "-o", "{tmp}/nowhere/a.png"], ["nowhere", "output folder does not exist"]),
+    (["render", "-o", "{tmp}"], ["is a directory"]),
+    (["render", "-o", "{tmp}/a.png", "--size", "0x5"], ["size must be 1..8192"]),
+    (["render", "-o", "{tmp}/a.png", "--size", "big"], ["expected WIDTHxHEIGHT"]),
+    (["render", "-o", "{tmp}/a.png", "--mode", "blinn"], ["invalid choice"]),
+    (["render", "-o", "{tmp}/a.png", "--samples", "3"], ["power of two"]),
+    (["render", "-o", "{tmp}/a.png", "--engine", "numpy", "--samples", "4"], ["--samples"]),
+    (["render", "builtin:knot", "-o", "{tmp}/a.png"], ["builtin:knot", "unknown builtin"]),
+])
+def test_bad_render_input_is_one_clean_line(tmp_path, args, fragments):
+    result = run_cli(*[a.format(tmp=tmp_path) for a in args])
+    assert_clean_error(result, *fragments)
+    assert not any(p.suffix in (".png", ".tmp") for p in tmp_path.rglob("*")), \
+        "a failed run must leave no file"
+
+
+def test_a_failed_run_never_clobbers_an_existing_file(tmp_path):
+    out = tmp_path / "keep.png"
+    out.write_bytes(b"precious")
+    assert_clean_error(run_cli("render", tmp_path / "bad.toml", "-o", out), "bad.toml")
+    assert out.read_bytes() == b"precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.png"]
+
+
+def test_atomic_write_leaves_nothing_when_the_writer_fails(tmp_path):
+    from app.io import atomic_write
+
+    out = tmp_path / "x.npz"
+    out.write_bytes(b"old")
+
+    def explode(f):
+        f.write(b"partial")
+        raise RuntimeError("disk on fire")
+
+    with pytest.raises(RuntimeError):
+        atomic_write(out, explode)
+    assert out.read_bytes() == b"old" and sorted(tmp_path.iterdir()) == [out]
+
+
+def test_a_broken_shader_is_a_clean_error_naming_file_and_line(tmp_path, egl_ctx):
+    from app.gpu.shaders import ProgramCache
+    from app.shading import Specialisation
+
+    for source in (REPO / "shaders").iterdir():
+        (tmp_path / source.name).write_text(source.read_text())
+    lighting = (tmp_path / "lighting.glsl").read_text().splitlines()
+    line = next(i for i, text in enumerate(lighting) if "float ln = dot(L, N);" in text)
+    lighting[line] = lighting[line].replace("dot(L, N)", "dot(L, N, oops)")
+    (tmp_path / "lighting.glsl").write_text("\n".join(lighting) + "\n")
+    with pytest.raises(ShaderError) as info:
+        ProgramCache(egl_ctx, tmp_path).get("phong.vert", "phong.frag",
+                                            Specialisation(point_lights=1).defines())
+    assert f"lighting.glsl:{line + 1}" in str(info.value)
+    egl_ctx.error  # noqa: B018 - a failed compile may leave a GL error; clear it
+
+
+def test_render_path_imports_no_window_plotting_or_trimesh_for_builtins(tmp_path):
+    code = ("import sys\nfrom app.cli import main\n"
+            f"main(['render', 'builtin:cube', '-o', r'{tmp_path / 'c.png'}', '--size', '8x8'])\n"
+            "bad = [m for m in ('moderngl_window', 'pyglet', 'imgui_bundle', 'matplotlib',\n"
+            "       'trimesh', 'scipy') if m in sys.modules]\n"
+            "print(','.join(bad))\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            cwd=REPO, timeout=60)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip() == "", f"imported on the render path: {result.stdout}"
