@@ -17,6 +17,10 @@ uniform vec3 u_kd;
 uniform vec3 u_ks;
 uniform float u_shininess;     // alpha >= 0
 
+// A point light closer to the shaded point than 1e-5 of their distances from the eye is at
+// the point (squared: 1e-10). app/reference/shade.py uses the same constant.
+const float COINCIDENT_REL2 = 1e-10;
+
 #if GENERAL
 // The general program (benchmark baseline only): arrays of the maximum size, counts at run time.
 uniform int u_point_count;
@@ -87,7 +91,11 @@ vec3 shade(vec3 P, vec3 N) {
 #endif
         vec3 to_light = u_point_position_view[m] - P;
         float t2 = dot(to_light, to_light);
-        if (t2 > UNDEFINED_LENGTH2) {                // a light at the point contributes nothing
+        // A light at the point contributes nothing. "At" is relative: float32 rounding of P
+        // leaves a light placed exactly on a vertex ~1e-7·|P| away, in a random direction.
+        float at2 = COINCIDENT_REL2 * (dot(P, P) + dot(u_point_position_view[m],
+                                                        u_point_position_view[m]));
+        if (t2 > UNDEFINED_LENGTH2 && t2 > at2) {
             vec3 L = to_light * inversesqrt(t2);
             I += light_term(N, L, V, view_defined, u_point_diffuse[m], u_point_specular[m]);
         }

@@ -13,6 +13,7 @@ import numpy as np
 from app.shading import Specialisation
 
 UNDEFINED_LENGTH2 = 1e-30  # shaders/common.glsl
+COINCIDENT_REL2 = 1e-10  # shaders/lighting.glsl: a point light this close (relative) is at P
 
 
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -88,7 +89,10 @@ class Lighting:
         for m in range(len(self.u_point_position_view)):
             to_light = self.u_point_position_view[m] - P
             t2 = dot(to_light, to_light)
-            present = t2 > UNDEFINED_LENGTH2  # a light at the point contributes nothing
+            # A light at the point contributes nothing; "at" is relative, as in the GLSL.
+            at2 = COINCIDENT_REL2 * (dot(P, P) + dot(self.u_point_position_view[m],
+                                                     self.u_point_position_view[m]))
+            present = (t2 > UNDEFINED_LENGTH2) & (t2 > at2)
             L = to_light / np.sqrt(np.where(present, t2, 1.0))[:, None]
             term = self.light_term(N, L, V, view_defined, self.u_point_diffuse[m],
                                    self.u_point_specular[m])
