@@ -25,6 +25,7 @@ from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.scene import Camera, Scene
 from app.shading import MODE_NAMES, MODES
 from app.uniforms import frame_uniforms
+from app.viewer_cull import CullPolicy
 from app.viewer_hud import listed
 from app.viewer_shot import save_new_png, screenshot_stem
 from app.viewer_state import Effect, ViewerState, prune, restage
@@ -71,6 +72,8 @@ class ViewerCore:
         self.renderer = Renderer(ctx)
         self.renderer_string = renderer_string(ctx)
         self.timer = FrameTimer(ctx, self.renderer_string)
+        self.cull = CullPolicy()
+        self.culled = False  # whether the last frame skipped back faces (see viewer_cull)
         self.cache = MeshCache()
         self.path: str | None = None
         self.state: ViewerState | None = None
@@ -119,6 +122,7 @@ class ViewerCore:
         if self.state.light_angle:
             prepared = restage(prepared, self.state.displayed_scene(prepared.center), self.cache)
         self.renderer.set_scene(prepared)
+        self.cull.update(prepared)
         self.prepared = prepared
         self._staged_scene = self.state.scene
         prune(self.cache, prepared.scene)
@@ -223,9 +227,12 @@ class ViewerCore:
     def _draw(self, views: list[View]) -> None:
         fbo = self.target.msaa_fbo or self.target.fbo
         background = self.prepared.scene.render.background
+        self.culled = False
         for view in views:
+            cull = self.cull.may_cull(self.prepared, view.uniforms)
+            self.culled |= cull
             self.renderer.draw(fbo, view.uniforms, view.mode, viewport=view.viewport,
-                               background=background)
+                               background=background, cull_back_faces=cull)
             if self.state.wireframe:
                 self.renderer.draw_wireframe(fbo, view.uniforms, viewport=view.viewport)
 
@@ -252,7 +259,7 @@ class ViewerCore:
             "viewports": [list(view.viewport) for view in views],
             "term_view": self.state.term_view, "normals_as_colour": self.state.show_normals,
             "wireframe": self.state.wireframe, "light_angle": self.state.light_angle,
-            "samples": self.samples})
+            "samples": self.samples, "back_faces_skipped": self.culled})
         stem = screenshot_stem(Path(scene_name(self.prepared.scene)).stem,
                                "compare" if len(views) > 1 else views[0].mode,
                                len(self.screenshots) + 1)

@@ -33,6 +33,8 @@ def hud_lines(core) -> list[str]:
     render = prepared.scene.render
     shown.append("two-sided" if render.two_sided else "one-sided")
     shown.append(f"specular {render.specular}")
+    if core.culled:
+        shown.append("back faces skipped (closed meshes)")
     if state.light_orbit:
         shown.append("lights orbiting" + (" (paused)" if state.paused else ""))
     alpha = listed(obj.spec.material.shininess for obj in prepared.objects)

@@ -6,8 +6,10 @@ Each frame is what the viewer's window does per frame, minus imgui: ViewerCore.f
 (uniforms, the draw into the window-sized offscreen 8-bit target, ctx.finish() for the wall
 clock) plus present() (the copy to a window-sized framebuffer), on the process's EGL context.
 Warm-up frames first (llvmpipe JIT-compiles each program on first use), then the median and
-the 90th percentile of the repeats, wall clock (llvmpipe's GPU timers read ~27x low). The
-target: >= 30 fps (<= 33.3 ms) for the 20k-face mesh in every mode.
+the 90th percentile of the repeats, wall clock (llvmpipe's GPU timers read ~27x low). Each
+view twice: back faces skipped where the viewer does so (closed meshes, app/viewer_cull.py),
+then with every face drawn, as `shadelab render` does. The target: >= 30 fps (<= 33.3 ms)
+for the 20k-face mesh in every mode.
 """
 
 from __future__ import annotations
@@ -57,22 +59,27 @@ def main(argv=None) -> int:
           f", python {sys.version.split()[0]}, size {size[0]}x{size[1]}, "
           f"{args.repeats} frames after {WARMUP} warm-up frames, load average "
           f"{os.getloadavg()[0]:.2f} (other processes share these cores)")
-    print(f"{'mesh':40} {'faces':>8} {'view':>9} {'median ms':>10} {'p90 ms':>8} {'fps':>6}  "
-          f">= 30 fps")
+    print(f"{'mesh':36} {'faces':>7} {'view':>8} {'back faces':>10} {'median ms':>10} "
+          f"{'p90 ms':>7} {'fps':>6}  >= 30 fps")
     for spec in args.meshes:
         core = ViewerCore(ctx)
         core.open(spec)
         core.resize(size)
+        may_cull = core.cull.may_cull
         for view in (*MODE_NAMES, "compare"):
             if view == "compare":
                 core.state.compare = True
             else:
                 core.act(f"mode:{view}")
-            times = frame_times(core, window_fbo, args.repeats)
-            median = statistics.median(times)
-            p90 = statistics.quantiles(times, n=10)[-1]
-            print(f"{spec:40} {core.prepared.face_count:>8} {view:>9} {median:>10.1f} "
-                  f"{p90:>8.1f} {1000 / median:>6.1f}  {'yes' if median <= TARGET_MS else 'NO'}")
+            for skip in (True, False):  # the viewer's choice, then every face drawn
+                core.cull.may_cull = may_cull if skip else (lambda *_: False)
+                times = frame_times(core, window_fbo, args.repeats)
+                median = statistics.median(times)
+                p90 = statistics.quantiles(times, n=10)[-1]
+                faces = "skipped" if core.culled else "drawn"
+                print(f"{spec:36} {core.prepared.face_count:>7} {view:>8} {faces:>10} "
+                      f"{median:>10.1f} {p90:>7.1f} {1000 / median:>6.1f}  "
+                      f"{'yes' if median <= TARGET_MS else 'NO'}")
         core.release()
     print(f"load average at the end: {os.getloadavg()[0]:.2f}")
     window_fbo.release()

@@ -113,8 +113,11 @@ class Renderer:
 
     def draw(self, fbo: moderngl.Framebuffer, uniforms: FrameUniforms, mode: str, *,
              viewport: tuple[int, int, int, int] | None = None, clear: bool = True,
-             background=None, general: bool = False) -> None:
-        """Draw every object of the current scene with `mode` into `fbo`."""
+             background=None, general: bool = False, cull_back_faces: bool = False) -> None:
+        """Draw every object of the current scene with `mode` into `fbo`.
+
+        cull_back_faces skips back-facing triangles; only for callers that know no back face
+        can be visible (the viewer, for closed meshes wholly beyond the near plane)."""
         if self.prepared is None:
             raise RuntimeError("Renderer.draw before set_scene")
         ctx = self.ctx
@@ -124,6 +127,9 @@ class Renderer:
             self.clear(fbo, background, viewport)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
+        if cull_back_faces:  # front_face below follows mirroring, so "back" stays right
+            ctx.cull_face = "back"
+            ctx.enable(moderngl.CULL_FACE)
         ctx.depth_func = "<"  # moderngl records '<=' but never tells GL: set it ourselves
         ctx.provoking_vertex = PROVOKING_CONVENTION  # write-only in moderngl: always set
         program = self.program_for(mode, uniforms, general)
@@ -133,6 +139,7 @@ class Renderer:
             ctx.front_face = "cw" if obj_uniforms.mirrored else "ccw"
             self._vao(program, id(obj.layout)).render(moderngl.TRIANGLES)
         ctx.front_face = "ccw"
+        ctx.disable(moderngl.CULL_FACE)
 
     def draw_wireframe(self, fbo: moderngl.Framebuffer, uniforms: FrameUniforms, *,
                        viewport: tuple[int, int, int, int] | None = None,

@@ -1,0 +1,88 @@
+"""Back-face skipping in the viewer (issue 5 frame-time target): only where no pixel changes."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from app import api
+from app.gpu.offscreen import OffscreenTarget
+from app.gpu.renderer import Renderer
+from app.meshes import load_mesh, prepare_mesh
+from app.orbit import ORBIT_DEGREES_PER_PIXEL, OrbitCamera
+from app.uniforms import frame_uniforms
+from app.viewer_cull import beyond_near_plane, closed_outward
+
+
+def prepared_mesh(spec, crease_angle=30.0):
+    return prepare_mesh(load_mesh(spec), normals="angle", crease_angle=crease_angle)
+
+
+@pytest.mark.parametrize("spec", ["builtin:icosphere?subdivisions=2", "builtin:cube",
+                                  "builtin:torus", "builtin:cylinder"])
+def test_closed_builtins_are_closed_and_outward(spec):
+    assert closed_outward(prepared_mesh(spec))  # the cube is crease-split: welded back
+
+
+def test_open_inside_out_or_inconsistent_meshes_are_not():
+    assert not closed_outward(prepared_mesh("builtin:plane"))
+    sphere = prepared_mesh("builtin:icosphere?subdivisions=2")
+    inside_out = replace(sphere, faces=np.ascontiguousarray(sphere.faces[:, ::-1]))
+    assert not closed_outward(inside_out)
+    one_flipped = sphere.faces.copy()
+    one_flipped[7] = one_flipped[7, ::-1]
+    assert not closed_outward(replace(sphere, faces=one_flipped))
+
+
+def test_the_near_plane_rule():
+    prepared = api.prepare(api.load("builtin:torus"))
+    assert beyond_near_plane(prepared, frame_uniforms(prepared))
+    orbit = OrbitCamera(prepared.scene.camera)
+    orbit.zoom(40)  # the eye inside the torus's bounding sphere
+    assert not beyond_near_plane(prepared, frame_uniforms(prepared, orbit.camera()))
+
+
+@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
+def test_skipping_back_faces_of_closed_meshes_changes_no_pixel(egl_ctx, mode):
+    # A torus at a tilt (self-occluding, non-convex) and the default scene's two objects.
+    for path in ("builtin:torus?major=1&minor=0.45", None):
+        prepared = api.prepare(api.load(path))
+        uniforms = frame_uniforms(prepared, None, (320, 240))
+        renderer = Renderer(egl_ctx)
+        target = OffscreenTarget(egl_ctx, (320, 240), 0, analysis=False)
+        try:
+            renderer.set_scene(prepared)
+            images = []
+            for cull in (False, True):
+                renderer.draw(target.fbo, uniforms, mode, cull_back_faces=cull)
+                images.append(target.read()["color8"])
+            assert np.array_equal(*images), (path, mode)
+        finally:
+            target.release()
+            renderer.release()
+
+
+def test_the_viewer_skips_back_faces_only_when_the_rule_allows(egl_ctx, tmp_path):
+    from app.viewer_core import ViewerCore
+
+    core = ViewerCore(egl_ctx, screenshot_dir=tmp_path)
+    try:
+        core.resize((64, 48))
+        core.open("builtin:icosphere?subdivisions=2")
+        core.frame(0.0)
+        assert core.culled
+        core.orbit.zoom(60)  # the eye inside the sphere: its inside must show
+        core.frame(0.0)
+        assert not core.culled
+        core.open("builtin:plane")  # open: from behind, only back faces are visible
+        core.orbit.orbit(180 / ORBIT_DEGREES_PER_PIXEL, 0)  # half way round: behind the plane
+        core.frame(0.0)
+        assert not core.culled
+        shown = core.image()
+        core.renderer.draw(core.target.fbo, core.views()[0].uniforms, "phong",
+                           cull_back_faces=True)
+        assert np.count_nonzero(core.image() != shown) > 0  # culling here would be wrong
+    finally:
+        core.release()
