@@ -1,15 +1,16 @@
-"""GPU against the NumPy reference: agreement statistics, tolerances, heat maps; ``shadelab compare``.
+"""GPU against the NumPy reference: agreement statistics, verdicts, heat maps; ``shadelab compare``.
 
-Tolerances (derived in docs/numerics.md, measured on llvmpipe):
-- face ids: equal on every pixel of unclipped geometry; x/y/near clipping re-snaps new
-  vertices, so a few pixels along clipped edges may differ: at most FACE_MISMATCH_SHARE of the
-  covered pixels (and FACE_MISMATCH_MIN pixels) before compare fails;
-- colour (float32 targets), per pixel: ATTRIBUTE_ABS·(1 + |I|) for the interpolated inputs
-  (gl-conformance.md §1.4: perspective attributes to ~1e-4, typical 1e-6), plus the specular
-  term's relative error: the form's own (stable ≤ 1e-4, naive ≈ 1.2e-6·α: §2.3) and 2·α·ε for a
-  normal error ε = NORMAL_EPS (d(R·V) ≈ 2ε, and d spec / spec = α·d(R·V)); I bounds the
-  specular part, so the relative terms scale |I|;
-- 8-bit: at least 99.99 % of channels equal and none more than 1 LSB apart.
+What compare tolerates (docs/reference.md says why):
+- face ids: llvmpipe's rules are reproduced exactly, but x/y/near clipping re-snaps new
+  vertices, exactly equal depths (duplicate triangles) are broken by rounding, and another
+  driver may snap and break ties its own way: at most FACE_MISMATCH_SHARE of the covered
+  pixels (and FACE_MISMATCH_MIN pixels) may differ;
+- colour (float32 targets), per pixel: app/tolerance.py's colour_tolerance, derived from the
+  arithmetic;
+- 8-bit, over pixels whose face ids agree: no channel more than MAX_LSB apart; every unequal
+  channel explained by a rounding boundary within the colour tolerance of the reference
+  value; and at least EQUAL8_SHARE of the channels equal (a share: below 1 / (1 -
+  EQUAL8_SHARE) channels it would allow none, so up to EQUAL8_MIN unequal channels pass).
 """
 
 from __future__ import annotations
@@ -22,14 +23,12 @@ from pathlib import Path
 import numpy as np
 
 from app.frame import Frame
+from app.tolerance import colour_tolerance, material_images, rounding_explains
 
-ATTRIBUTE_ABS = 2e-4
-NORMAL_EPS = 1e-5
-STABLE_REL = 1e-4
-NAIVE_REL_PER_ALPHA = 1.2e-6
 FACE_MISMATCH_SHARE = 1e-3
 FACE_MISMATCH_MIN = 16
 EQUAL8_SHARE = 0.9999
+EQUAL8_MIN = 5
 MAX_LSB = 1
 
 
@@ -46,6 +45,8 @@ class Agreement:
     over_tolerance: int  # agreeing pixels beyond the per-pixel colour tolerance
     worst_ratio: float  # max of error / tolerance
     equal8_share: float  # share of equal 8-bit channels over agreeing pixels
+    unequal8: int  # 8-bit channels that differ, over agreeing pixels
+    unexplained8: int  # of those, channels with no rounding boundary within the tolerance
     max_lsb: int
     nonfinite_gl: int
     nonfinite_reference: int
@@ -62,27 +63,15 @@ class Agreement:
         if self.over_tolerance:
             out.append(f"{self.over_tolerance} pixels beyond the colour tolerance (worst "
                        f"{self.worst_ratio:.2f}x)")
-        if self.equal8_share < EQUAL8_SHARE:
+        if self.equal8_share < EQUAL8_SHARE and self.unequal8 > EQUAL8_MIN:
             out.append(f"8-bit equal on {self.equal8_share:.4%} of channels (need "
                        f"{EQUAL8_SHARE:.2%})")
+        if self.unexplained8:
+            out.append(f"{self.unexplained8} 8-bit channels differ where no rounding boundary "
+                       "lies within the colour tolerance")
         if self.max_lsb > MAX_LSB:
             out.append(f"8-bit difference of {self.max_lsb} LSB (allowed {MAX_LSB})")
         return out
-
-
-def colour_tolerance(reference_color: np.ndarray, shininess: np.ndarray, form: str) -> np.ndarray:
-    """Per-pixel absolute tolerance (see the module docstring); shininess is per pixel."""
-    magnitude = np.abs(reference_color).max(axis=-1)
-    form_rel = STABLE_REL if form == "stable" else NAIVE_REL_PER_ALPHA * shininess
-    return ATTRIBUTE_ABS * (1 + magnitude) + (form_rel + 2 * shininess * NORMAL_EPS) * magnitude
-
-
-def shininess_image(prepared, face: np.ndarray) -> np.ndarray:
-    """alpha of the object each pixel's face belongs to (0 where none)."""
-    offsets = np.array([obj.face_offset for obj in prepared.objects])
-    alphas = np.array([obj.spec.material.shininess for obj in prepared.objects], np.float64)
-    index = np.clip(np.searchsorted(offsets, face, side="right") - 1, 0, len(offsets) - 1)
-    return np.where(face >= 0, alphas[index], 0.0)
 
 
 def agreement(gl: Frame, ref: Frame, prepared) -> tuple[Agreement, np.ndarray]:
@@ -90,11 +79,13 @@ def agreement(gl: Frame, ref: Frame, prepared) -> tuple[Agreement, np.ndarray]:
     covered = gl.face >= 0
     agree = covered & (gl.face == ref.face)
     error = np.abs(gl.color.astype(np.float64) - ref.color.astype(np.float64)).max(axis=-1)
-    tolerance = colour_tolerance(ref.color, shininess_image(prepared, ref.face),
+    alpha, diffuse_scale, specular_scale = material_images(prepared, ref.face)
+    tolerance = colour_tolerance(ref.color, gl.mode, alpha, diffuse_scale, specular_scale,
                                  prepared.scene.render.specular)
     e = error[agree]
     ratio = (error / tolerance)[agree]
     d8 = np.abs(gl.color8.astype(np.int16) - ref.color8.astype(np.int16))[agree]
+    explained = rounding_explains(ref.color, tolerance)[agree]
     stats = Agreement(
         mode=gl.mode,
         covered=int(covered.sum()), covered_reference=int((ref.face >= 0).sum()),
@@ -105,6 +96,8 @@ def agreement(gl: Frame, ref: Frame, prepared) -> tuple[Agreement, np.ndarray]:
         over_tolerance=int((ratio > 1).sum()),
         worst_ratio=float(ratio.max()) if ratio.size else 0.0,
         equal8_share=float(np.mean(d8 == 0)) if d8.size else 1.0,
+        unequal8=int(np.count_nonzero(d8)),
+        unexplained8=int(np.count_nonzero((d8 != 0) & ~explained)),
         max_lsb=int(d8.max()) if d8.size else 0,
         nonfinite_gl=int((~np.isfinite(gl.color)).sum() + (~np.isfinite(gl.depth)).sum()),
         nonfinite_reference=int((~np.isfinite(ref.color)).sum()
@@ -140,6 +133,33 @@ def _table(results: list[Agreement]) -> str:
                      + "  " + row[-1] for row in rows)
 
 
+def tolerances() -> dict[str, float]:
+    """The constants every verdict uses (in --json output, so a report names them)."""
+    from app import tolerance
+
+    return {"face_mismatch_share": FACE_MISMATCH_SHARE, "face_mismatch_min": FACE_MISMATCH_MIN,
+            "equal8_share": EQUAL8_SHARE, "equal8_min": EQUAL8_MIN, "max_lsb": MAX_LSB,
+            "eval_abs": tolerance.EVAL_ABS, "attribute_abs": tolerance.ATTRIBUTE_ABS,
+            "stable_rel": tolerance.STABLE_REL,
+            "naive_rel_per_alpha": tolerance.NAIVE_REL_PER_ALPHA}
+
+
+def _output_folder(path) -> Path | None:
+    """The heat-map folder, created if missing; refused before any rendering if unusable."""
+    from app.errors import ShadelabError
+
+    if not path:
+        return None
+    out = Path(path)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise ShadelabError("--out must be a folder, and this is a file", out) from None
+    except OSError as exc:
+        raise ShadelabError(f"cannot create the --out folder: {exc.strerror}", out) from None
+    return out
+
+
 def compare_main(args) -> int:
     from app import api
     from app.frame import assert_finite
@@ -150,9 +170,7 @@ def compare_main(args) -> int:
     scene = api.load(args.path)
     if args.size is not None:
         scene = replace(scene, render=replace(scene.render, size=tuple(args.size)))
-    out = Path(args.out) if args.out else None
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
+    out = _output_folder(args.out)
     prepared = api.prepare(scene)
     uniforms = frame_uniforms(prepared)
     gl_engine, ref_engine = api.engine("gl"), api.engine("numpy")
@@ -170,6 +188,7 @@ def compare_main(args) -> int:
     if args.json:
         print(json.dumps({"scene": scene.source, "size": list(uniforms.size),
                           "renderer": gl_engine.renderer_string,
+                          "tolerances": tolerances(),
                           "results": [{**asdict(r), "failures": r.failures()} for r in results],
                           "ok": not failed}, indent=2))
     else:

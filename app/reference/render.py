@@ -26,7 +26,8 @@ def _affine(matrix64: np.ndarray, points: np.ndarray) -> np.ndarray:
     return points.astype(F64) @ matrix64[:3, :3].T + matrix64[:3, 3]
 
 
-def _vertex_stage(layout, object_values, frame_values):
+def clip_positions(layout, object_values, frame_values) -> np.ndarray:
+    """gl_Position per vertex, (N, 4) float32, as transform.glsl computes it on llvmpipe."""
     model_view = object_values["u_model_view"]
     position = np.c_[layout.position, np.ones(len(layout.position), np.float32)]
     p_view = mat_vec_f32(model_view, position)  # GLSL: u_model_view * vec4(in_position, 1)
@@ -104,7 +105,7 @@ class ReferenceEngine:
             mv = values["u_model_view"].astype(F64)
             nm = values["u_normal_matrix"].astype(F64)
             smooth, flat = varyings_for(obj.layout, mv, nm, lighting, two_sided)
-            frags = target.draw(_vertex_stage(obj.layout, values, uniforms.values),
+            frags = target.draw(clip_positions(obj.layout, values, uniforms.values),
                                 obj.layout.indices, smooth=smooth, flat=flat,
                                 face_offset=int(values["u_face_offset"]))
             front = frags.front_facing ^ obj_uniforms.mirrored  # glFrontFace(GL_CW) if mirrored
