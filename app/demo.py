@@ -5,17 +5,23 @@ from __future__ import annotations
 import os
 import sys
 
+from app.errors import ShadelabError
+
 
 def display_available() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 def demo_main(args) -> int:
+    reason = "no display"
     if display_available():
         from app.viewer import run_viewer
 
-        return run_viewer(path=None, window=None, size=None, samples=0,
-                          screenshot_dir="screenshots", mode=None)
+        try:
+            return run_viewer(path=None, window=None, size=None, samples=0,
+                              screenshot_dir="screenshots", mode=None)
+        except ShadelabError as exc:  # a display is set but no window opens (no X server...)
+            reason = f"the viewer could not start ({exc})"
     from app.capture import render_modes, write_frames
     from app.io import check_output_path
     from app.shading import MODE_NAMES
@@ -23,6 +29,6 @@ def demo_main(args) -> int:
     out = check_output_path(args.output, kinds=(".png",))
     prepared, frames = render_modes(None, list(MODE_NAMES), None, "gl", 0, analysis=False)
     write_frames(out, prepared, frames, "gl")
-    print(f"shadelab: no display, so no viewer; wrote the flat | Gouraud | Phong triptych of "
+    print(f"shadelab: {reason}, so no viewer; wrote the flat | Gouraud | Phong triptych of "
           f"the default scene to {out}", file=sys.stderr)
     return 0
