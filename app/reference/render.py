@@ -8,6 +8,8 @@ Rasterisation, clipping and depth: app/reference/raster.py.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from app.frame import Frame, to_unorm8
@@ -92,6 +94,9 @@ class ReferenceEngine:
     renderer_string = "shadelab NumPy reference"
 
     def render(self, prepared: PreparedScene, uniforms: FrameUniforms, mode: str) -> Frame:
+        """The frame; info["timings"] has seconds per stage: vertex (gl_Position and the
+        vertex stage's varyings, flat and Gouraud lighting included), raster (clip, cover,
+        depth, interpolate) and fragment (the fragment stage: Phong lighting)."""
         width, height = uniforms.size
         spec = uniforms.specialisation
         two_sided = spec.two_sided
@@ -99,23 +104,35 @@ class ReferenceEngine:
         target = RasterTarget(width, height)
         color = np.empty((height, width, 3), F64)
         color[:] = prepared.scene.render.background
+        timings = dict.fromkeys(("vertex", "raster", "fragment"), 0.0)
+        clock = time.perf_counter()
+
+        def lap(stage):
+            nonlocal clock
+            now = time.perf_counter()
+            timings[stage] += now - clock
+            clock = now
+
         for obj, obj_uniforms in zip(prepared.objects, uniforms.objects, strict=True):
             values = obj_uniforms.values
             lighting = Lighting(uniforms.values, values, spec)
             mv = values["u_model_view"].astype(F64)
             nm = values["u_normal_matrix"].astype(F64)
             smooth, flat = varyings_for(obj.layout, mv, nm, lighting, two_sided)
-            frags = target.draw(clip_positions(obj.layout, values, uniforms.values),
-                                obj.layout.indices, smooth=smooth, flat=flat,
+            clip = clip_positions(obj.layout, values, uniforms.values)
+            lap("vertex")
+            frags = target.draw(clip, obj.layout.indices, smooth=smooth, flat=flat,
                                 face_offset=int(values["u_face_offset"]))
+            lap("raster")
             front = frags.front_facing ^ obj_uniforms.mirrored  # glFrontFace(GL_CW) if mirrored
             color[frags.y, frags.x] = colour_for(frags, front, lighting, two_sided)
+            lap("fragment")
         color32 = np.flipud(color).astype(np.float32)  # row 0 at the top, as GL is flipped
         return Frame(color=color32,
                      depth=np.flipud(target.depth).astype(np.float32),
                      face=np.flipud(target.face).copy(),
                      color8=to_unorm8(color32), mode=mode, engine=self.name,
-                     info={"renderer": self.renderer_string})
+                     info={"renderer": self.renderer_string, "timings": timings})
 
     def release(self) -> None:
         pass
