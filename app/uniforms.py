@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.prepared import PreparedScene
-from app.scene import Camera
+from app.scene import Camera, check_camera
 from app.shading import Specialisation, specialise
 from app.transforms import fit_near_far, look_at, normal_matrix, perspective
 
@@ -76,6 +76,10 @@ def frame_uniforms(prepared: PreparedScene, camera: Camera | None = None,
                    size: tuple[int, int] | None = None, *, term_view: str = "full",
                    show_normals: bool = False) -> FrameUniforms:
     scene = prepared.scene
+    # look_at is NaN for eye == target or up parallel to the view: refuse such a camera here
+    # too, not only in the scene loader (API and viewer cameras never pass through it).
+    check_camera(camera or scene.camera, scene.source, "[camera]" if camera is None
+                 else "camera")
     camera = camera or scene.camera
     size = size or scene.render.size
     width, height = size
