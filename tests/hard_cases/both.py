@@ -1,0 +1,55 @@
+"""Render one prepared scene on both engines and hold them to the same contract.
+
+Every float readback is asserted finite (llvmpipe's clamp(NaN) is 0, so NaN hides in 8-bit);
+GPU and reference must agree within app/compare.py's tolerances (derived in docs/numerics.md)
+and their window depths within DEPTH_TOL where their face ids agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from app.compare import agreement
+from app.frame import Frame, assert_finite
+from app.uniforms import frame_uniforms
+
+DEPTH_TOL = 2e-5  # gl-conformance.md §1.5: measured 5.2e-6 on llvmpipe; policy 2e-5
+
+
+@dataclass
+class Pair:
+    gl: Frame
+    ref: Frame
+
+    @property
+    def frames(self) -> tuple[Frame, Frame]:
+        return self.gl, self.ref
+
+
+def render_both(engines, prepared, mode: str, uniforms=None, *, agree: bool = True,
+                eight_bit: bool = True) -> Pair:
+    """GL and reference frames of `mode`; finite, and (agree=True) within the tolerances.
+
+    eight_bit=False leaves out compare's 8-bit criteria (99.99 % equal, <= 1 LSB), which do
+    not scale with a form's error: the naive form at alpha = 20000 errs by 2 % (5 LSB)."""
+    gl_engine, ref_engine = engines
+    uniforms = uniforms or frame_uniforms(prepared)
+    pair = Pair(gl_engine.render(prepared, uniforms, mode),
+                ref_engine.render(prepared, uniforms, mode))
+    for frame in pair.frames:
+        assert_finite(frame)
+    if agree:
+        assert_agree(pair, prepared, eight_bit)
+    return pair
+
+
+def assert_agree(pair: Pair, prepared, eight_bit: bool = True) -> None:
+    stats, _ = agreement(pair.gl, pair.ref, prepared)
+    failures = [f for f in stats.failures() if eight_bit or not f.startswith("8-bit")]
+    assert not failures, f"{pair.gl.mode}: {failures}"
+    assert stats.depth_max_error <= DEPTH_TOL, f"depth error {stats.depth_max_error:.2e}"
+
+
+def render_modes(engines, prepared, modes, uniforms=None, **kwargs) -> dict[str, Pair]:
+    uniforms = uniforms or frame_uniforms(prepared)
+    return {mode: render_both(engines, prepared, mode, uniforms, **kwargs) for mode in modes}
