@@ -31,7 +31,7 @@ def render_both(engines, prepared, mode: str, uniforms=None, *, agree: bool = Tr
     """GL and reference frames of `mode`; finite, and (agree=True) within the tolerances.
 
     eight_bit=False leaves out compare's 8-bit criteria (99.99 % equal, <= 1 LSB), which do
-    not scale with a form's error: the naive form at alpha = 20000 errs by 2 % (5 LSB)."""
+    not scale with a specular form's error: see eight_bit_holds."""
     gl_engine, ref_engine = engines
     uniforms = uniforms or frame_uniforms(prepared)
     pair = Pair(gl_engine.render(prepared, uniforms, mode),
@@ -53,3 +53,14 @@ def assert_agree(pair: Pair, prepared, eight_bit: bool = True) -> None:
 def render_modes(engines, prepared, modes, uniforms=None, **kwargs) -> dict[str, Pair]:
     uniforms = uniforms or frame_uniforms(prepared)
     return {mode: render_both(engines, prepared, mode, uniforms, **kwargs) for mode in modes}
+
+
+def eight_bit_holds(form: str, alpha: float) -> bool:
+    """Whether compare's 8-bit share can hold for a specular scene of this form and alpha.
+
+    A value off by δ LSB (|δ| < 1) rounds to another byte with probability ~|δ|. The naive
+    form errs by ~1.2e-6·α relative, i.e. 255·1.2e-6·α·I LSB, so its unequal share is
+    ~3e-4·α·mean(I): above compare's 1e-4 once α·mean(I) > 0.33, which any visible highlight
+    with α > 1 reaches. The stable form's 1e-4 relative is at most 0.026 LSB.
+    """
+    return form == "stable" or alpha <= 1

@@ -20,7 +20,7 @@ from app.scene import Camera, Material
 from app.shading import MODE_NAMES, Specialisation
 from app.uniforms import frame_uniforms
 from tests.analytic import equation, pixel_rays, unit
-from tests.hard_cases.both import render_both, render_modes
+from tests.hard_cases.both import eight_bit_holds, render_both, render_modes
 from tests.hard_cases.glsl_probe import reference
 from tests.hard_cases.scenes import EXACT_CAMERA, UP_Z, window_mesh
 from tests.helpers import array_scene, directional, point, prepared_mesh
@@ -207,9 +207,7 @@ def test_specular_lobe_peaks_at_ks_is_and_follows_the_equation(engines, alpha, f
     fov = lobe_fov(alpha)
     prepared = plane_scene(material, directional(UP_Z), size=size, fov_y=fov, specular=form)
     form_rel = 1e-4 if form == "stable" else 1.2e-6 * alpha
-    # 8-bit values differ once the form's error reaches half an LSB of the peak (naive,
-    # alpha > ~1600): compare's 8-bit criteria do not allow for that (docs/numerics.md).
-    pair = render_both(engines, prepared, "phong", eight_bit=form_rel < 0.5 / 255)
+    pair = render_both(engines, prepared, "phong", eight_bit=eight_bit_holds(form, alpha))
     rays = pixel_rays((size, size), fov)
     cos_theta = -rays[..., 2]
     exact = cos_theta ** alpha
