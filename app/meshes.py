@@ -19,6 +19,10 @@ from app.scene import NORMAL_SOURCES
 MAX_COORDINATE = 1e18
 # A face is degenerate when |e1 x e2| <= this * |e1| |e2| (sin of its angle at rounding level).
 ZERO_AREA_SINE = 8 * np.finfo(np.float64).eps
+# Row limits, checked before any conversion allocates: mesh_files' 20M triangles, and as many
+# vertices as a triangle soup of that size has. An array view can claim a billion rows.
+MAX_FACES = 20_000_000
+MAX_VERTICES = 3 * MAX_FACES
 
 
 @dataclass(frozen=True)
@@ -105,6 +109,9 @@ def _numeric(values, what: str, name: str) -> np.ndarray:
     if array.ndim != 2 or array.shape[1] != 3 or len(array) == 0:
         raise ShadelabError(f"{what} must be a non-empty (N, 3) array, got shape {array.shape}",
                             name)
+    limit = MAX_FACES if what == "faces" else MAX_VERTICES
+    if len(array) > limit:
+        raise ShadelabError(f"{len(array)} {what}: more than shadelab's limit of {limit}", name)
     return array
 
 
