@@ -26,6 +26,7 @@ MAX_SIZE = 8192  # pixels per side
 MAX_COORD = 1e8  # |coordinate| bound: keeps float32 products finite
 MAX_INTENSITY = 1e6
 MAX_SHININESS = 1e6
+MIN_FOV_Y = 1e-3  # degrees: narrower, 1/tan(fov/2) heads for float32 overflow (1e-300: inf)
 
 
 @dataclass(frozen=True)
@@ -207,6 +208,9 @@ def check_camera(camera: Camera, path: str | None = None, where: str = "[camera]
     if math.sqrt(sum(c * c for c in cross)) < 1e-6:
         raise ShadelabError(f"{where}: up is parallel to the view direction (eye to target)",
                             path)
+    if not camera.fov_y >= MIN_FOV_Y:  # (also catches NaN from API cameras)
+        raise ShadelabError(f"{where}: fov_y = {camera.fov_y:g} is too narrow (at least "
+                            f"{MIN_FOV_Y:g} degrees: below that the projection overflows)", path)
     if camera.near is not None and camera.far is not None and not camera.near < camera.far:
         raise ShadelabError(f"{where}: near ({camera.near:g}) must be less than far "
                             f"({camera.far:g})", path)

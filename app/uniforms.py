@@ -12,12 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.errors import ShadelabError
 from app.prepared import PreparedScene
 from app.scene import Camera, check_camera
 from app.shading import Specialisation, specialise
 from app.transforms import fit_near_far, look_at, normal_matrix, perspective
 
 F32 = np.float32
+NEAR_DEPTH_REACH = 2.0 ** 22  # beyond near·this, window depth is within 4 steps of 1
 
 
 @dataclass(frozen=True)
@@ -41,8 +43,21 @@ class FrameUniforms:
 
 
 def camera_planes(prepared: PreparedScene, camera: Camera) -> tuple[float, float]:
-    """The camera's near/far, or fitted to the scene's bounding sphere where omitted."""
+    """The camera's near/far, or fitted to the scene's bounding sphere where omitted.
+
+    A given near so small that the whole scene lies beyond near·NEAR_DEPTH_REACH is refused:
+    there 1 - z_window < 2^-22, and float32 and the 24-bit buffer put every surface at (or
+    within a few steps of) the far plane, where it fails the depth test against the cleared
+    1.0: an empty image, not an error, otherwise."""
     near, far = fit_near_far(camera.eye, prepared.center, prepared.radius)
+    nearest = float(np.linalg.norm(np.asarray(prepared.center, np.float64)
+                                   - np.asarray(camera.eye, np.float64))) - prepared.radius
+    if camera.near is not None and nearest > camera.near * NEAR_DEPTH_REACH:
+        raise ShadelabError(
+            f"[camera] near = {camera.near:g} is too small for a scene {nearest:.3g} away: "
+            f"24-bit depth cannot tell it from the far plane (use near >= "
+            f"{nearest / NEAR_DEPTH_REACH:.2g}, or leave near out to have it fitted)",
+            prepared.scene.source)
     if camera.far is not None:
         far = camera.far
     if camera.near is not None:
