@@ -171,3 +171,28 @@ def test_fitted_near_far_never_clip_the_scene(engines, eye_z):
         b = render_both(engines, generous, mode)
         for frame_a, frame_b in zip(a.frames, b.frames, strict=True):
             np.testing.assert_array_equal(frame_a.face >= 0, frame_b.face >= 0)
+
+
+def test_a_near_plane_too_small_for_the_scene_is_refused_not_rendered_empty(engines):
+    # §2.5: 1 - z_window ≈ near / d. Beyond d = near·2^24 the float32 window depth and the
+    # 24-bit buffer round it to 1.0, the cleared value, and GL_LESS rejects every fragment:
+    # a valid-looking scene (near = 1e-9, far = 1000, a sphere 3 away) rendered an empty
+    # image without a word. camera_planes refuses such a near (within 4 steps of the far
+    # plane, d > near·2^22); one step above that limit the sphere renders on both engines.
+    from app.errors import ShadelabError
+    from app.uniforms import NEAR_DEPTH_REACH
+
+    scene = Scene(camera=Camera(eye=(0.0, 0.0, 3.0), near=1e-9, far=1000.0),
+                  objects=(SceneObject(mesh="builtin:icosphere?subdivisions=2", material=MATTE),),
+                  lights=(LIGHT,), render=RenderSettings(size=(32, 32)))
+    prepared = prepare_scene(scene, MeshCache())
+    nearest = 3.0 - prepared.radius
+    window_z = np.float32(0.5) * np.float32((1000 + 1e-9) / (1000 - 1e-9)
+                                            - 2 * 1000 * 1e-9 / ((1000 - 1e-9) * nearest)) + 0.5
+    assert window_z == np.float32(1.0)  # what GL would have drawn: nothing
+    with pytest.raises(ShadelabError, match="near = 1e-09 is too small"):
+        frame_uniforms(prepared)
+    enough = replace(scene.camera, near=1.01 * nearest / NEAR_DEPTH_REACH)
+    prepared = prepare_scene(replace(scene, camera=enough), MeshCache())
+    for pair in render_modes(engines, prepared, MODE_NAMES).values():
+        assert all((frame.face >= 0).sum() > 100 for frame in pair.frames)

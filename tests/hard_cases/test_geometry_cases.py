@@ -393,6 +393,11 @@ def test_a_camera_looking_along_up_is_refused_and_the_orbit_camera_never_gets_th
     scene = api.load("builtin:icosphere?subdivisions=1")
     with pytest.raises(ShadelabError, match="camera: up is parallel"):
         api.render(scene, "phong", (16, 16), camera=Camera(eye=(0.0, -3.0, 0.0)))
+    # A field of view in (0, 180) that is subnormal: 1/tan(fov/2) overflows float32 and the
+    # projection is inf (an empty image, silently, before MIN_FOV_Y); refused instead.
+    path.write_text(f"[camera]\neye = [0, 1, 4]\nfov_y = 5e-324\n{body}")
+    with pytest.raises(ShadelabError, match="fov_y = 4.94066e-324 is too narrow"):
+        load_scene(path)
     for dy in (1e4, -1e4):
         orbit = OrbitCamera(CAMERA)
         orbit.orbit(0.0, dy)
