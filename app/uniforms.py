@@ -45,25 +45,33 @@ class FrameUniforms:
 def camera_planes(prepared: PreparedScene, camera: Camera) -> tuple[float, float]:
     """The camera's near/far, or fitted to the scene's bounding sphere where omitted.
 
-    A given near so small that the whole scene lies beyond near·NEAR_DEPTH_REACH is refused:
-    there 1 - z_window < 2^-22, and float32 and the 24-bit buffer put every surface at (or
-    within a few steps of) the far plane, where it fails the depth test against the cleared
-    1.0: an empty image, not an error, otherwise."""
+    Refused, because they would render an empty image without an error: a far plane in front
+    of the whole scene; a given near so small that the whole scene lies beyond
+    near·NEAR_DEPTH_REACH (there 1 - z_window < 2^-22: float32 and the 24-bit buffer put every
+    surface at, or within a few steps of, the far plane, where it fails the depth test against
+    the cleared 1.0); planes whose projection is not finite (a subnormal far)."""
     near, far = fit_near_far(camera.eye, prepared.center, prepared.radius)
     nearest = float(np.linalg.norm(np.asarray(prepared.center, np.float64)
                                    - np.asarray(camera.eye, np.float64))) - prepared.radius
+    source = prepared.scene.source
     if camera.near is not None and nearest > camera.near * NEAR_DEPTH_REACH:
         raise ShadelabError(
             f"[camera] near = {camera.near:g} is too small for a scene {nearest:.3g} away: "
             f"24-bit depth cannot tell it from the far plane (use near >= "
-            f"{nearest / NEAR_DEPTH_REACH:.2g}, or leave near out to have it fitted)",
-            prepared.scene.source)
+            f"{nearest / NEAR_DEPTH_REACH:.2g}, or leave near out to have it fitted)", source)
+    if camera.far is not None and camera.far <= nearest:
+        raise ShadelabError(f"[camera] far = {camera.far:g} is in front of the whole scene "
+                            f"(its nearest point is {nearest:.3g} away): nothing would be "
+                            "drawn", source)
     if camera.far is not None:
         far = camera.far
     if camera.near is not None:
         near = camera.near
     if not near < far:  # one given, the other fitted past it
         near, far = (near, near * 1e4) if camera.near is not None else (far * 1e-4, far)
+    if not (near > 0 and np.isfinite(far) and np.isfinite(2 * far * near / (far - near))):
+        raise ShadelabError(f"[camera] near/far = {near:g}/{far:g} give no finite projection",
+                            source)
     return near, far
 
 
