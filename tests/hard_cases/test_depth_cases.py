@@ -173,7 +173,7 @@ def test_fitted_near_far_never_clip_the_scene(engines, eye_z):
             np.testing.assert_array_equal(frame_a.face >= 0, frame_b.face >= 0)
 
 
-def test_a_near_plane_too_small_for_the_scene_is_refused_not_rendered_empty(engines):
+def test_near_far_that_hide_the_whole_scene_are_refused_not_rendered_empty(engines):
     # §2.5: 1 - z_window ≈ near / d. Beyond d = near·2^24 the float32 window depth and the
     # 24-bit buffer round it to 1.0, the cleared value, and GL_LESS rejects every fragment:
     # a valid-looking scene (near = 1e-9, far = 1000, a sphere 3 away) rendered an empty
@@ -192,6 +192,13 @@ def test_a_near_plane_too_small_for_the_scene_is_refused_not_rendered_empty(engi
     assert window_z == np.float32(1.0)  # what GL would have drawn: nothing
     with pytest.raises(ShadelabError, match="near = 1e-09 is too small"):
         frame_uniforms(prepared)
+    # Likewise a far plane in front of the whole scene (fuzzing found far = 5e-324: fitted
+    # near = far·1e-4 underflowed to 0, a NaN projection), which would clip it all away.
+    for far in (5e-324, 1.0):
+        cut = prepare_scene(replace(scene, camera=replace(scene.camera, near=None, far=far)),
+                            MeshCache())
+        with pytest.raises(ShadelabError, match="is in front of the whole scene"):
+            frame_uniforms(cut)
     enough = replace(scene.camera, near=1.01 * nearest / NEAR_DEPTH_REACH)
     prepared = prepare_scene(replace(scene, camera=enough), MeshCache())
     for pair in render_modes(engines, prepared, MODE_NAMES).values():

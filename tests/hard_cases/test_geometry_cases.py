@@ -217,12 +217,14 @@ def builtin_scene(mesh: str, *, offset=(0.0, 0.0, 0.0), scale_by=1.0, size=(48, 
         ambient=(0.3, 0.3, 0.3), render=RenderSettings(size=size))
 
 
-def assert_same_image(a, b, colour_tol: float):
+def assert_same_image(a, b, colour_tol: float) -> float:
     np.testing.assert_array_equal(a.face, b.face)
-    assert np.abs(a.color - b.color).max() <= colour_tol
+    difference = float(np.abs(a.color - b.color).max())
+    assert difference <= colour_tol
+    return difference
 
 
-def test_a_one_micron_object_renders_like_a_one_metre_one(engines):
+def test_a_one_micron_object_renders_like_a_one_metre_one(engines, measure):
     # Floating point is scale-free and no threshold in shadelab is absolute at this scale
     # (UNDEFINED_LENGTH2 = 1e-30 is far below |P|² ~ 1e-11). An icosphere of radius 2^-20
     # (9.5e-7) with its camera and lights scaled alike is the radius-1 image bit for bit:
@@ -248,11 +250,14 @@ def test_a_one_micron_object_renders_like_a_one_metre_one(engines):
             tolerance = colour_tolerance(one.color, mode, *material_images(prepared[1.0],
                                                                            one.face), "stable")
             error = np.abs(one.color - decimal.color).max(axis=-1)
+            measure(f"{mode} {('gl', 'numpy')[engine_index]} radius 1e-6 vs 1: max colour "
+                    "difference", error[same].max())
             assert (error <= tolerance)[same].all(), (mode, error.max())
 
 
 @pytest.mark.parametrize("offset", [(1e6, 0.0, 0.0), (-7e5, 4e5, 6e5)])
-def test_an_object_a_million_units_out_renders_like_one_at_the_origin(engines, offset):
+def test_an_object_a_million_units_out_renders_like_one_at_the_origin(engines, measure,
+                                                                     offset):
     # Notes §2.6, §5.19: positions stay local to the object; view·model is composed in
     # float64 (camera-relative) and only then rounded to float32. The image at 1e6 equals
     # the image at the origin: face ids everywhere, colours to 1e-6 (the float64 products
@@ -264,7 +269,7 @@ def test_an_object_a_million_units_out_renders_like_one_at_the_origin(engines, o
         there = render_both(engines, prepare_scene(
             builtin_scene("builtin:icosphere", offset=offset), cache), mode)
         for a, b in zip(here.frames, there.frames, strict=True):
-            assert_same_image(a, b, 1e-6)
+            measure(f"{mode} {a.engine} max colour difference", assert_same_image(a, b, 1e-6))
 
 
 def test_a_mesh_file_whose_coordinates_are_near_1e6_is_recentred_without_jitter(engines):
@@ -346,7 +351,8 @@ def bumpy_sphere():
 
 
 @pytest.mark.parametrize("two_sided", [False, True])
-def test_mirrored_object_is_the_mirror_image_with_front_faces_kept(engines, two_sided):
+def test_mirrored_object_is_the_mirror_image_with_front_faces_kept(engines, measure,
+                                                                   two_sided):
     # scale (-1, 1, 1) has a negative determinant: the winding flips, so front faces are
     # clockwise in window space (glFrontFace(GL_CW), and the reference's facing flips), and
     # the normal matrix (inverse-transpose) mirrors the normals. With the light mirrored
@@ -370,6 +376,8 @@ def test_mirrored_object_is_the_mirror_image_with_front_faces_kept(engines, two_
             face_b, colour_b = np.fliplr(b.face), np.fliplr(b.color)
             same = (a.face >= 0) & (a.face == face_b)
             assert (a.face != face_b).sum() <= 0.01 * (a.face >= 0).sum(), mode
+            measure(f"{mode} {a.engine} ids differing from the mirror image",
+                    (a.face != face_b).sum())
             assert np.abs(a.color - colour_b)[same].max() <= 1e-5, (mode, engine_index)
 
 

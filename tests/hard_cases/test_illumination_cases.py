@@ -194,7 +194,8 @@ def lobe_fov(alpha: float) -> float:
 
 @pytest.mark.parametrize("form", FORMS)
 @pytest.mark.parametrize("alpha", ALPHAS[1:])
-def test_specular_lobe_peaks_at_ks_is_and_follows_the_equation(engines, alpha, form):
+def test_specular_lobe_peaks_at_ks_is_and_follows_the_equation(engines, measure, alpha,
+                                                              form):
     # Case 14 end to end: L = N = (0, 0, 1), so R = (0, 0, 1) and the term is (V·z)^alpha
     # with V the unit vector to the eye. The 65 px image (odd: pixel 32 is on the axis)
     # spans the lobe down to ~1e-4. The peak pixel sees V = R to float32 rounding: value
@@ -218,6 +219,9 @@ def test_specular_lobe_peaks_at_ks_is_and_follows_the_equation(engines, alpha, f
         assert spec[32, 32] == pytest.approx(1.0, abs=form_rel), frame.engine
         assert (spec <= 1.0).all()
         worst = (np.abs(spec - exact) / tolerance).max()
+        lobe = exact >= 1e-3
+        measure(f"{frame.engine} max relative error (lobe >= 1e-3)",
+                (np.abs(spec - exact) / exact)[lobe].max())
         assert worst <= 1, f"{frame.engine}: {worst:.2f} x the tolerance"
     if alpha >= 512:
         assert exact[0, 32] < 1e-3  # the image really spans the lobe
@@ -285,28 +289,36 @@ def test_point_light_exactly_on_a_vertex_of_a_transformed_dish(engines):
                  "scale": (1.3, 1.3, 1.3)}
     model = model_matrix(transform["translate"], transform["rotate"], transform["scale"],
                          np.zeros(3))
-    vertex = 4 * 9 + 5
-    light_world = (model @ np.r_[positions[vertex], 1.0])[:3]
-    material = Material(ka=(0.2, 0.2, 0.2), kd=(0.7, 0.7, 0.7), ks=(0.5, 0.5, 0.5),
-                        shininess=10.0)
     eye = model[:3, :3] @ np.array([0.0, 0.0, 4.0]) + model[:3, 3]
     camera = Camera(eye=tuple(eye), target=tuple(model[:3, 3]), up=(0.0, 1.0, 0.0), fov_y=50.0)
-    prepared = array_scene([(mesh, material, transform)], lights=[point(light_world)],
-                           camera=camera, size=(64, 64), ambient=(1, 1, 1))
-    uniforms = frame_uniforms(prepared)
-    render_modes(engines, prepared, MODE_NAMES, uniforms)  # finite, agreeing
-    # The reference's vertex colours, from the float32 inputs the GPU has:
-    values = uniforms.objects[0].values
-    lighting = Lighting(uniforms.values, values, uniforms.specialisation)
-    mv = values["u_model_view"].astype(np.float64)
-    layout = prepared.objects[0].layout
-    p_view = layout.position.astype(np.float64) @ mv[:3, :3].T + mv[:3, 3]
-    n_view = unit(layout.normal.astype(np.float64) @ values["u_normal_matrix"].astype(
-        np.float64).T)
-    colours = lighting.shade(p_view, n_view)
-    at_light = layout.source_vertex == vertex
-    np.testing.assert_allclose(colours[at_light], np.float32(0.2), rtol=1e-7)
-    assert (colours[~at_light] > 0.2 + 1e-3).all()
+    # With the light rounded ~1e-7 off its vertex, L there points anywhere, towards the
+    # surface or away: every interior vertex in turn (for about a third the GPU's float32 P
+    # and the light's view position round to the same point, which is the exact case).
+    material = Material(ka=(0.2, 0.2, 0.2), kd=(0.7, 0.7, 0.7), ks=(0.5, 0.5, 0.5),
+                        shininess=10.0)
+    interior = np.nonzero((np.abs(positions[:, :2]) < 0.8).all(axis=1))[0]
+    for vertex in interior:
+        light_world = (model @ np.r_[positions[vertex], 1.0])[:3]
+        prepared = array_scene([(mesh, material, transform)], lights=[point(light_world)],
+                               camera=camera, size=(64, 64), ambient=(1, 1, 1))
+        uniforms = frame_uniforms(prepared)
+        render_both(engines, prepared, "gouraud", uniforms)  # finite, agreeing
+        # Flat and Phong shade points near the light, not on it: finite. (Their float32 L
+        # errs by ~ulp·D/r with the eye D and the light r away: at r = D/60 that exceeds
+        # compare's flat bound, which assumes r ~ D. docs/numerics.md.)
+        render_modes(engines, prepared, ("flat", "phong"), uniforms, agree=False)
+        # The reference's vertex colours, from the float32 inputs the GPU has:
+        values = uniforms.objects[0].values
+        lighting = Lighting(uniforms.values, values, uniforms.specialisation)
+        mv = values["u_model_view"].astype(np.float64)
+        layout = prepared.objects[0].layout
+        p_view = layout.position.astype(np.float64) @ mv[:3, :3].T + mv[:3, 3]
+        n_view = unit(layout.normal.astype(np.float64)
+                      @ values["u_normal_matrix"].astype(np.float64).T)
+        colours = lighting.shade(p_view, n_view)
+        at_light = layout.source_vertex == vertex
+        np.testing.assert_allclose(colours[at_light], np.float32(0.2), rtol=1e-7)
+        assert (colours[~at_light] > 0.2 + 1e-3).all()
 
 
 def test_eye_exactly_on_a_vertex_sees_none_of_the_triangles_through_it(engines):

@@ -128,7 +128,7 @@ def test_a_sliver_that_snaps_clockwise_is_back_facing_and_two_sided_lights_it_fr
             np.testing.assert_allclose(lit, ambient, rtol=1e-6, err_msg=f"{mode} {frame.engine}")
 
 
-def test_triangle_crossing_the_near_plane_is_clipped_not_wrapped(engines):
+def test_triangle_crossing_the_near_plane_is_clipped_not_wrapped(engines, measure):
     # Case 6: a floor running from in front of the eye to behind it. Clipping in homogeneous
     # space keeps exactly the part in front: the covered pixels are those whose ray meets the
     # floor rectangle in front of the near plane. Tolerance: coverage may differ only within
@@ -149,6 +149,8 @@ def test_triangle_crossing_the_near_plane_is_clipped_not_wrapped(engines):
         for frame in pair.frames:
             wrong = (frame.face >= 0) != expected
             assert not (wrong & ~band).any(), f"{mode} {frame.engine}: {wrong.sum()} pixels"
+            measure(f"{mode} {frame.engine} pixels off the ray-cast coverage (in the band)",
+                    wrong.sum())
         # the vertices behind the eye project above the horizon if divided by w unclipped:
         # nothing may be drawn in the top rows
         assert not (pair.gl.face[: size[1] // 4] >= 0).any()
@@ -182,7 +184,8 @@ def _colours_at(points_view, normals_view, light_view, material, ambient):
                     lights=[("point", light_view, (1, 1, 1), (1, 1, 1))])
 
 
-def test_huge_off_screen_triangle_covers_everything_with_exact_interior_attributes(engines):
+def test_huge_off_screen_triangle_covers_everything_with_exact_interior_attributes(engines,
+                                                                                    measure):
     # Case 7: corners 10^4 units (1.6·10^5 px) outside a 32 px view. Every pixel is covered;
     # Gouraud colours (smooth, |C| <= 1) equal the true barycentric mix of the corner colours.
     # Tolerance 2e-6: clipping lerps each colour to the new corners in float32 (|C| <= 1: a
@@ -211,11 +214,12 @@ def test_huge_off_screen_triangle_covers_everything_with_exact_interior_attribut
     for frame in pair.frames:
         assert (frame.face == 0).all()
         error = np.abs(frame.color - expected).max()
+        measure(f"{frame.engine} Gouraud error", error)
         assert error <= 2e-6, f"{frame.engine}: {error:.2e}"
     render_modes(engines, prepared, ("flat", "phong"), uniforms)  # finite, agreeing
 
 
-def test_perspective_correct_interpolation_on_a_grazing_floor(engines):
+def test_perspective_correct_interpolation_on_a_grazing_floor(engines, measure):
     # Case 8: a floor seen from 0.25 above it, w from ~0.3 to ~8 (ratio ~25). Gouraud colours
     # follow the perspective-correct (3D barycentric) mix of the corner colours to 2e-4 (notes
     # §1.4, §5.8: perspective attributes measured to 1.1e-4 with w in [0.2, 5]); an affine
@@ -245,9 +249,11 @@ def test_perspective_correct_interpolation_on_a_grazing_floor(engines):
     interior = ~np.isnan(correct[..., 0])
     assert interior.sum() > 1000
     assert np.abs(affine - correct)[interior].max() > 0.05  # the check detects affine bugs
+    measure("affine interpolation error", np.abs(affine - correct)[interior].max())
     pair = render_both(engines, prepared, "gouraud", uniforms)
     for frame in pair.frames:
         error = np.abs(frame.color - correct)[interior].max()
+        measure(f"{frame.engine} perspective-correct error", error)
         assert error <= 2e-4, f"{frame.engine}: {error:.2e}"
 
 
