@@ -104,22 +104,29 @@ class OffscreenTarget:
         """color8 (H,W,3) u8; with analysis also color (H,W,3) f32, face (H,W) i32 and
         depth (H,W) f32; row 0 at the top."""
         w, h = self.size
-        color8_tex, color_tex = self.color8, self.color
+        color8_source = (self.fbo, 2 if self.analysis else 0)
+        color_source = (self.fbo, 0)
         if self.msaa_fbo is not None:
             for src, dst in self._resolves:
                 self.ctx.copy_framebuffer(dst, src)
-            color8_tex = self.resolved_color8
-            color_tex = getattr(self, "resolved_color", None)
+            color8_source = (self._resolves[0][1], 0)
+            if self.analysis:
+                color_source = (self._resolves[1][1], 0)
 
-        def image(texture, dtype, components):
-            data = np.frombuffer(texture.read(), dtype).reshape(h, w, -1)[..., :components]
+        def image(source, dtype, components):
+            # glReadPixels packs exactly the components asked for (RGB, not RGBA)
+            fbo, attachment = source
+            data = fbo.read(components=components, attachment=attachment, alignment=1,
+                            dtype={np.uint8: "f1", np.float32: "f4", np.int32: "i4"}[dtype])
+            data = np.frombuffer(data, dtype).reshape(h, w, components)
             return np.flipud(data if components > 1 else data[..., 0]).copy()  # GL row 0: bottom
 
-        out = {"color8": image(color8_tex, np.uint8, 3),
+        out = {"color8": image(color8_source, np.uint8, 3),
                "color": None, "face": None, "depth": None}
         if self.analysis:
-            out.update(color=image(color_tex, np.float32, 3), face=image(self.face, np.int32, 1),
-                       depth=image(self.depth, np.float32, 1))
+            out.update(color=image(color_source, np.float32, 3),
+                       face=image((self.fbo, 1), np.int32, 1),
+                       depth=image((self.fbo, -1), np.float32, 1))
         return out
 
     def release(self) -> None:
