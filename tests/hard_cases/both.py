@@ -7,6 +7,7 @@ and their window depths within DEPTH_TOL where their face ids agree.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 from app.compare import agreement
@@ -43,8 +44,16 @@ def render_both(engines, prepared, mode: str, uniforms=None, *, agree: bool = Tr
     return pair
 
 
+# test -> mode -> (worst error/bound, face-id mismatches), printed with SHADELAB_NUMERICS=1
+AGREEMENT: dict[str, dict[str, tuple[float, int]]] = {}
+
+
 def assert_agree(pair: Pair, prepared, eight_bit: bool = True) -> None:
     stats, _ = agreement(pair.gl, pair.ref, prepared)
+    test = os.environ.get("PYTEST_CURRENT_TEST", "?").split(" ")[0].split("::")[-1]
+    ratio, mismatch = AGREEMENT.setdefault(test, {}).get(pair.gl.mode, (0.0, 0))
+    AGREEMENT[test][pair.gl.mode] = (max(ratio, stats.worst_ratio),
+                                     max(mismatch, stats.face_mismatch))
     failures = [f for f in stats.failures() if eight_bit or not f.startswith("8-bit")]
     assert not failures, f"{pair.gl.mode}: {failures}"
     assert stats.depth_max_error <= DEPTH_TOL, f"depth error {stats.depth_max_error:.2e}"

@@ -49,7 +49,16 @@ def measure(request):
 
 
 def pytest_terminal_summary(terminalreporter):
-    if _MEASURED and os.environ.get("SHADELAB_NUMERICS"):
+    if not os.environ.get("SHADELAB_NUMERICS"):
+        return
+    from tests.hard_cases.both import AGREEMENT
+
+    if _MEASURED:
         terminalreporter.section("hard-case measurements")
         for key, value in _MEASURED.items():
             terminalreporter.line(f"{value:11.4g}  {key}")
+    if AGREEMENT:
+        terminalreporter.section("GPU vs reference: worst error / bound, face-id mismatches")
+        for test, modes in AGREEMENT.items():
+            cells = ", ".join(f"{mode} {ratio:.3g} / {ids}" for mode, (ratio, ids) in modes.items())
+            terminalreporter.line(f"{test}: {cells}")

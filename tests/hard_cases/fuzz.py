@@ -31,11 +31,10 @@ FUZZ_EXAMPLES = 100 * FUZZ_SCALE
 HANG_SECONDS = 30.0  # "a few seconds": a render here takes ~1 s on a loaded 2-core machine
 SENTINEL = b"sentinel: an existing output file that a failed run must not touch\n"
 RENDER_SIZE = "16x16"  # the document's own size is still validated; renders stay cheap
-
-
-CHILD_ADDRESS_SPACE = 4 << 30  # a child needs < 2 GiB (llvmpipe included); 4 GiB guards the
-#                                machine: a runaway allocation fails instead of paging others out
-GUARD_HEADROOM = 3 << 30  # in process: address space allowed beyond what is mapped already
+# Address-space caps: a runaway allocation fails instead of paging the shared machine out. A
+# child needs < 2 GiB (llvmpipe included); in process, what is mapped already plus 3 GiB.
+CHILD_ADDRESS_SPACE = 4 << 30
+GUARD_HEADROOM = 3 << 30
 
 
 class Hang(BaseException):
@@ -67,10 +66,22 @@ def memory_guard(headroom: int = GUARD_HEADROOM):
         resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
 
 
-def _limit_child() -> None:
-    import resource
-
-    resource.setrlimit(resource.RLIMIT_AS, (CHILD_ADDRESS_SPACE, CHILD_ADDRESS_SPACE))
+# Runs `python -m app ARGS` as its own child and reports that child's peak RSS. A child's
+# ru_maxrss includes the high-water mark of every address space it had, the one it was forked
+# with included: a process forked straight from pytest (hundreds of MB after the in-process
+# fuzz) would report pytest's size. Forked from this small wrapper, it reports its own.
+_WRAPPER = """
+import os, resource, sys
+limit = int(sys.argv[1])
+resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+pid = os.fork()
+if pid == 0:
+    os.execv(sys.executable, [sys.executable, "-m", "app", *sys.argv[2:]])
+_, status, usage = os.wait4(pid, 0)
+print(usage.ru_maxrss)
+code = os.waitstatus_to_exitcode(status)
+sys.exit(code if code >= 0 else 128 - code)
+"""
 
 
 def prepare_output(folder: Path) -> Path:
@@ -107,37 +118,43 @@ def run_in_process(args: list[str]) -> Outcome:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
+        _forget_meshes()
     return Outcome(status, stderr.getvalue(), time.perf_counter() - start)
 
 
-def run_process(args: list[str], cwd: Path | None = None) -> Outcome:
-    """`python -m app ...` as a user runs it; its own peak RSS (os.wait4), killed on a hang.
+def _forget_meshes() -> None:
+    """app.api keeps every mesh it loaded (a front-end cache; a CLI run is one process). In
+    process, thousands of fuzzed files would pile up in it: empty it after each run."""
+    from app import api
 
-    RUSAGE_CHILDREN would be a running maximum over every child ever waited for, so the
-    child is polled without reaping and reaped by wait4, which reports its own usage."""
+    api._MESHES.loaded.clear()
+    api._MESHES.prepared.clear()
+
+
+def run_process(args: list[str], cwd: Path | None = None) -> Outcome:
+    """`python -m app ...` as a user runs it, under CHILD_ADDRESS_SPACE; its own peak RSS;
+    killed (with its wrapper) on a hang."""
     import tempfile
 
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     env.pop("SHADELAB_DEBUG", None)
-    with tempfile.TemporaryFile() as stderr_file:  # a file: a pipe could fill and block it
-        start = time.perf_counter()
-        child = subprocess.Popen([sys.executable, "-m", "app", *args], cwd=cwd or REPO,
-                                 stdout=subprocess.DEVNULL, stderr=stderr_file, env=env,
-                                 preexec_fn=_limit_child)
-        while True:
-            pid, status, usage = os.wait4(child.pid, os.WNOHANG)
-            if pid:
-                break
-            if time.perf_counter() - start > HANG_SECONDS:
-                child.kill()
-                os.wait4(child.pid, 0)
-                raise AssertionError(f"hang: no exit after {HANG_SECONDS} s: {args}")
-            time.sleep(0.02)
-        child.returncode = os.waitstatus_to_exitcode(status)  # reaped here, not by Popen
+    command = [sys.executable, "-c", _WRAPPER, str(CHILD_ADDRESS_SPACE), *args]
+    with tempfile.TemporaryFile() as stdout, tempfile.TemporaryFile() as stderr:
+        start = time.perf_counter()  # files, not pipes: a full pipe could block the child
+        wrapper = subprocess.Popen(command, cwd=cwd or REPO, stdout=stdout, stderr=stderr,
+                                   env=env, start_new_session=True)
+        try:
+            status = wrapper.wait(timeout=HANG_SECONDS)
+        except subprocess.TimeoutExpired:
+            os.killpg(wrapper.pid, signal.SIGKILL)  # the wrapper and the app it runs
+            wrapper.wait()
+            raise AssertionError(f"hang: no exit after {HANG_SECONDS} s: {args}") from None
         seconds = time.perf_counter() - start
-        stderr_file.seek(0)
-        stderr = stderr_file.read().decode("utf-8", "replace")
-    return Outcome(child.returncode, stderr, seconds, usage.ru_maxrss / 1024)  # KiB -> MiB
+        stdout.seek(0)
+        stderr.seek(0)
+        peak_kib = stdout.read().decode().split()[-1]  # the app's stdout is unused by render
+        return Outcome(status, stderr.read().decode("utf-8", "replace"), seconds,
+                       int(peak_kib) / 1024)
 
 
 def check(outcome: Outcome, out: Path, what: str = "") -> bool:

@@ -62,7 +62,7 @@ def test_zero_area_and_coincident_corners_are_dropped_and_slivers_render(engines
     assert (pairs["phong"].gl.face >= 0).sum() > 300
 
 
-def test_box_with_zero_file_normals_is_recomputed_and_every_side_stays_flat(engines,
+def test_box_with_zero_file_normals_is_recomputed_and_every_side_stays_flat(engines, measure,
                                                                         shared_meshes):
     # BoxBadNormals.glb's NORMAL attribute has zero vectors (one side's four corners; another
     # side's are 0.1 long): normalising a zero vector gives NaN. The loader recomputes those
@@ -88,6 +88,7 @@ def test_box_with_zero_file_normals_is_recomputed_and_every_side_stays_flat(engi
             assert len(np.unique(sides)) == 3, mode  # three sides face the camera
             for s in np.unique(sides):
                 colours = frame.color[covered][sides == s]
+                measure(f"{mode} {frame.engine} side {s} spread", np.ptp(colours, axis=0).max())
                 assert np.ptp(colours, axis=0).max() <= 1e-6, (mode, frame.engine, s)
 
 
@@ -272,7 +273,8 @@ def test_an_object_a_million_units_out_renders_like_one_at_the_origin(engines, m
             measure(f"{mode} {a.engine} max colour difference", assert_same_image(a, b, 1e-6))
 
 
-def test_a_mesh_file_whose_coordinates_are_near_1e6_is_recentred_without_jitter(engines):
+def test_a_mesh_file_whose_coordinates_are_near_1e6_is_recentred_without_jitter(engines,
+                                                                               measure):
     # The same shape with its vertices stored at 1e6: prepare_mesh recentres it (the offset
     # goes into the float64 model matrix), so its image matches the shape stored at the
     # origin and placed at 1e6 by translate. A float32 world-space pipeline would not: world
@@ -293,7 +295,8 @@ def test_a_mesh_file_whose_coordinates_are_near_1e6_is_recentred_without_jitter(
     for mode in MODE_NAMES:
         a, b = (render_both(engines, prepared, mode) for prepared in scenes)
         for frame_a, frame_b in zip(a.frames, b.frames, strict=True):
-            assert_same_image(frame_a, frame_b, 1e-6)
+            measure(f"{mode} {frame_a.engine} max colour difference",
+                    assert_same_image(frame_a, frame_b, 1e-6))
     # What the float64 composition avoids: the float32 world-space product.
     uniforms = frame_uniforms(scenes[1])
     local = np.c_[sphere.vertices, np.ones(len(sphere.vertices))].astype(np.float32)
@@ -304,9 +307,10 @@ def test_a_mesh_file_whose_coordinates_are_near_1e6_is_recentred_without_jitter(
                        mat_vec_f32(uniforms.objects[0].values["u_model_view"], local))
     shift_px = np.abs(naive[:, :2] / naive[:, 3:] - good[:, :2] / good[:, 3:]).max() * 24
     assert shift_px > 1.0, shift_px
+    measure("float32 world-space MVP: corner shift (px)", shift_px)
 
 
-def test_non_uniform_scale_uses_the_inverse_transpose_normal(engines):
+def test_non_uniform_scale_uses_the_inverse_transpose_normal(engines, measure):
     # A tilted triangle scaled by (3, 1, 1): its true world normal is the normal of the
     # scaled triangle, which the inverse-transpose gives; M·n (the classic bug) tilts it the
     # other way. Flat shading's one colour per triangle shows the difference: the GPU and the
@@ -337,6 +341,7 @@ def test_non_uniform_scale_uses_the_inverse_transpose_normal(engines):
     for frame in pairs["flat"].frames:
         colours = frame.color[frame.face == 0]
         assert len(colours) > 50
+        measure(f"{frame.engine} flat error", np.abs(colours - expected).max())
         assert np.abs(colours - expected).max() <= 1e-5, frame.engine
 
 

@@ -227,7 +227,8 @@ def test_specular_lobe_peaks_at_ks_is_and_follows_the_equation(engines, measure,
         assert exact[0, 32] < 1e-3  # the image really spans the lobe
 
 
-def test_highlight_inside_a_large_triangle_is_caught_by_phong_and_missed_by_gouraud(engines):
+def test_highlight_inside_a_large_triangle_is_caught_by_phong_and_missed_by_gouraud(engines,
+                                                                                  measure):
     # Case 24: a plane triangle with constant normals, lit so that R = V at model (0.3, 0.2):
     # well inside, far from every vertex. Phong evaluates there and reaches the full peak
     # ka·ia + kd·(L·N) + ks; Gouraud interpolates the three vertex colours, which are dim, and
@@ -258,6 +259,9 @@ def test_highlight_inside_a_large_triangle_is_caught_by_phong_and_missed_by_gour
         assert abs(col - peak_pixel[0]) <= 1 and abs(row - peak_pixel[1]) <= 1
         # the pixel centre is within 0.71 px of the peak: alpha·theta²/2 costs < 2 %
         assert brightness.max() == pytest.approx(peak, rel=0.02)
+        measure(f"{p_frame.engine} Phong peak / analytic peak", brightness.max() / peak)
+        measure(f"{g_frame.engine} Gouraud max / Phong peak",
+                g_frame.color.sum(axis=2)[covered].max() / brightness.max())
         assert g_frame.color.sum(axis=2)[covered].max() <= brightest_vertex + 1e-5
         assert brightness.max() > brightest_vertex + 0.4
 
@@ -304,7 +308,7 @@ def test_point_light_exactly_on_a_vertex_of_a_transformed_dish(engines):
         uniforms = frame_uniforms(prepared)
         render_both(engines, prepared, "gouraud", uniforms)  # finite, agreeing
         # Flat and Phong shade points near the light, not on it: finite. (Their float32 L
-        # errs by ~ulp·D/r with the eye D and the light r away: at r = D/60 that exceeds
+        # errs by ~ulp·D/r with the eye D and the light r away: at r = D/20 that exceeds
         # compare's flat bound, which assumes r ~ D. docs/numerics.md.)
         render_modes(engines, prepared, ("flat", "phong"), uniforms, agree=False)
         # The reference's vertex colours, from the float32 inputs the GPU has:

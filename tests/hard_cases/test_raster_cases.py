@@ -286,7 +286,7 @@ def test_coplanar_second_object_loses_under_gl_less_and_a_nearer_one_wins(engine
                 assert ((ids // faces) == winner).all(), (mode, frame.engine, offset_z)
 
 
-def test_8_bit_output_rounds_midpoints_half_to_even(engines):
+def test_8_bit_output_rounds_midpoints_half_to_even(engines, measure):
     # Case 18: ambient-only colours (k + 0.5)/255, k = 0..254, one per channel of 85 small
     # squares. GL's unorm8 conversion is rint(float32(x)·255) with ties to even; the
     # reference's to_unorm8 must give the same bytes. floor(x·255 + 0.5) rounds ties up and
@@ -308,6 +308,7 @@ def test_8_bit_output_rounds_midpoints_half_to_even(engines):
     expected = np.rint(np.float32(values) * np.float32(255)).astype(np.uint8)
     rounded_up = np.floor(np.float32(values) * np.float32(255) + np.float32(0.5))
     assert (rounded_up != expected).sum() > 50
+    measure("midpoints where floor(x*255 + 0.5) differs", (rounded_up != expected).sum())
     for mode in ("flat", "phong"):
         pair = render_both(engines, prepared, mode)
         for frame in pair.frames:
