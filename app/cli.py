@@ -77,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--screenshot-dir", default="screenshots",
                    help="folder for S screenshots (default: %(default)s)")
     p.add_argument("--mode", choices=MODE_CHOICES, default=None)
-    p.set_defaults(handler="app.viewer:view_main")
+    p.set_defaults(handler="app.viewer.window:view_main")
 
     p = sub.add_parser("render", help="render to .png, .npz or .npy without a window")
     _path_arg(p)

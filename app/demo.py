@@ -15,7 +15,7 @@ def display_available() -> bool:
 def demo_main(args) -> int:
     reason = "no display"
     if display_available():
-        from app.viewer import run_viewer
+        from app.viewer.window import run_viewer
 
         try:
             return run_viewer(path=None, window=None, size=None, samples=0,

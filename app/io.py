@@ -13,7 +13,8 @@ import numpy as np
 from app.errors import ShadelabError
 
 OUTPUT_KINDS = (".png", ".npz", ".npy")
-PNG_COMPRESS_LEVEL = 1  # zlib level. 1024² sphere: level 1 36 ms, 199 KiB; 6: 74 ms, 117 KiB; 9: 441 ms
+# zlib level. A 1024² sphere: level 1 36 ms, 199 KiB; 6 74 ms, 117 KiB; 9 441 ms, 95 KiB.
+PNG_COMPRESS_LEVEL = 1
 
 
 def check_output_path(path: str | Path, kinds=OUTPUT_KINDS) -> Path:

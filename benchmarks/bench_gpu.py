@@ -146,6 +146,40 @@ def process_time(repeats: int = 5) -> float:
         return statistics.median(times[1:])  # the first run warms the file cache
 
 
+def measure_mesh(ctx, engine, subdivisions: int, size: int, repeats: int) -> None:
+    """One table block: the baseline and every variant on one mesh, interleaved."""
+    prepared = api.prepare(scene_for(subdivisions, size))
+    uniforms = frame_uniforms(prepared)
+    baseline = Baseline(ctx, prepared, uniforms)
+
+    def finished(draw):
+        def run():
+            draw()
+            ctx.finish()
+        return run
+
+    def ours(mode, general=False):
+        return lambda: engine.draw(prepared, uniforms, mode, general=general, analysis=False)
+
+    variants = {"baseline": (baseline.frame, finished(baseline.draw))}
+    for name, draw in [(m, ours(m)) for m in ("flat", "gouraud", "phong")] + [
+            ("phong (general)", ours("phong", general=True))]:
+        variants[name] = (lambda draw=draw: draw().read(), finished(draw))
+    # interleave variants so drift on a shared machine hits all of them alike
+    results = {name: ([], []) for name in variants}
+    for _ in range(3):
+        for name, (frame, draw) in variants.items():
+            results[name][0].append(median_time(frame, max(1, repeats // 3)))
+            results[name][1].append(median_time(draw, max(1, repeats // 3)))
+    base_frame = statistics.median(results["baseline"][0])
+    base_draw = statistics.median(results["baseline"][1])
+    for name, (frames, draws) in results.items():
+        f, d = statistics.median(frames), statistics.median(draws)
+        print(f"{prepared.face_count:>8} {name:<16} {f * 1e3:>9.2f} {f / base_frame:>7.2f} "
+              f"{d * 1e3:>8.2f} {d / base_draw:>7.2f}")
+    assert ctx.error == "GL_NO_ERROR"
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=1024)
@@ -165,45 +199,7 @@ def main(argv=None) -> int:
               f"{'draw ms':>8} {'x base':>7}")
     print(header)
     for subdivisions in args.subdivisions:
-        prepared = api.prepare(scene_for(subdivisions, args.size))
-        uniforms = frame_uniforms(prepared)
-        baseline = Baseline(ctx, prepared, uniforms)
-
-        def finish_after(draw):
-            def run():
-                draw()
-                ctx.finish()
-            return run
-
-        variants = {"baseline": (baseline.frame, finish_after(baseline.draw))}
-        for mode in ("flat", "gouraud", "phong"):
-            def frame(mode=mode):
-                return engine.draw(prepared, uniforms, mode, analysis=False).read()
-
-            def draw(mode=mode):
-                engine.draw(prepared, uniforms, mode, analysis=False)
-            variants[mode] = (frame, finish_after(draw))
-
-        def general_frame():
-            return engine.draw(prepared, uniforms, "phong", general=True, analysis=False).read()
-
-        def general_draw():
-            engine.draw(prepared, uniforms, "phong", general=True, analysis=False)
-        variants["phong (general)"] = (general_frame, finish_after(general_draw))
-        # interleave variants so drift on a shared machine hits all of them alike
-        results = {name: ([], []) for name in variants}
-        for _ in range(3):
-            for name, (frame, draw) in variants.items():
-                repeats = max(1, args.repeats // 3)
-                results[name][0].append(median_time(frame, repeats))
-                results[name][1].append(median_time(draw, repeats))
-        base_frame = statistics.median(results["baseline"][0])
-        base_draw = statistics.median(results["baseline"][1])
-        for name, (frames, draws) in results.items():
-            f, d = statistics.median(frames), statistics.median(draws)
-            print(f"{prepared.face_count:>8} {name:<16} {f * 1e3:>9.2f} {f / base_frame:>7.2f} "
-                  f"{d * 1e3:>8.2f} {d / base_draw:>7.2f}")
-        assert ctx.error == "GL_NO_ERROR"
+        measure_mesh(ctx, engine, subdivisions, args.size, args.repeats)
     if not args.no_process:
         print(f"shadelab render whole process, 1280-face icosphere, 1024x1024 PNG: "
               f"{process_time():.3f} s (median of 5)")

@@ -7,7 +7,7 @@ Each frame is what the viewer's window does per frame, minus imgui: ViewerCore.f
 clock) plus present() (the copy to a window-sized framebuffer), on the process's EGL context.
 Warm-up frames first (llvmpipe JIT-compiles each program on first use), then the median and
 the 90th percentile of the repeats, wall clock (llvmpipe's GPU timers read ~27x low). Each
-view twice: back faces skipped where the viewer does so (closed meshes, app/viewer_cull.py),
+view twice: back faces skipped where the viewer does so (closed meshes, app/viewer/cull.py),
 then with every face drawn, as `shadelab render` does. The target: >= 30 fps (<= 33.3 ms)
 for the 20k-face mesh in every mode.
 """
@@ -22,7 +22,7 @@ import time
 
 from app.gpu.offscreen import shared_context
 from app.shading import MODE_NAMES
-from app.viewer_core import ViewerCore
+from app.viewer.core import ViewerCore
 
 MESHES = ("builtin:icosphere?subdivisions=5", "builtin:icosphere?subdivisions=7")  # 20k, 330k
 TARGET_MS = 1000.0 / 30

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.bezier_patches import STEPS, PatchError, read_patches
 from app.errors import ShadelabError
-from app.mesh_normals import edge_pairs, face_geometry, weld_rows
 from app.meshes import load_mesh, prepare_mesh
+from app.meshes.bezier_patches import STEPS, PatchError, read_patches
+from app.meshes.normals import edge_pairs, face_geometry, weld_rows
 from tests.conftest import SHARED_MESHES
 
 # A single flat bicubic patch on the unit square, control points on a 3x3-spaced grid

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from app.keymap import (
+from app.scene import Camera, Scene, SceneObject
+from app.shading import MODES
+from app.viewer.keymap import (
     BINDINGS,
     CHAR_ACTIONS,
     KEY_ACTIONS,
@@ -13,9 +15,7 @@ from app.keymap import (
     action_for_key,
     help_rows,
 )
-from app.scene import Camera, Scene, SceneObject
-from app.shading import MODES
-from app.viewer_state import ViewerState
+from app.viewer.state import ViewerState
 
 # The issue's list, as (what is pressed, action): characters as typed, other keys by name.
 ISSUE_KEYS = [

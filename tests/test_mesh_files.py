@@ -14,8 +14,8 @@ import pytest
 import trimesh
 
 from app.errors import ShadelabError
-from app.mesh_normals import edge_pairs, face_geometry, weld_rows
 from app.meshes import load_mesh, prepare_mesh
+from app.meshes.normals import edge_pairs, face_geometry, weld_rows
 from tests.conftest import SHARED_MESHES
 
 MESH_SUFFIXES = {".obj", ".ply", ".stl", ".off", ".glb", ".gltf", ".patches"}

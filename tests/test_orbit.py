@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from app.orbit import ORBIT_DEGREES_PER_PIXEL, PITCH_LIMIT, ZOOM_FACTOR_PER_STEP, OrbitCamera
 from app.scene import Camera, check_camera
 from app.transforms import look_at, perspective
+from app.viewer.orbit import ORBIT_DEGREES_PER_PIXEL, PITCH_LIMIT, ZOOM_FACTOR_PER_STEP, OrbitCamera
 
 HOME = Camera(eye=(1.0, 2.0, 5.0), target=(0.5, 0.2, -0.3), up=(0.0, 1.0, 0.0), fov_y=40.0,
               near=0.5, far=20.0)

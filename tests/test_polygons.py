@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.polygons import PolygonError, triangulate_faces, triangulate_polygons
+from app.meshes.polygons import PolygonError, triangulate_faces, triangulate_polygons
 
 
 def newell_area(corners: np.ndarray) -> float:

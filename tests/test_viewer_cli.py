@@ -36,7 +36,7 @@ def _python(code: str, tmp_path) -> subprocess.CompletedProcess:
 def test_the_viewer_runs_headless_and_exits_cleanly(tmp_path):
     # moderngl-window's headless window (EGL): the whole frame path (3D image, copy, HUD and
     # panel through imgui) runs for a few frames, then the loop ends and cleans up.
-    code = ("from app.viewer import run_viewer\n"
+    code = ("from app.viewer.window import run_viewer\n"
             "raise SystemExit(run_viewer('builtin:cube', window='headless', size=(96, 64), "
             "frames=4, screenshot_dir='shots'))\n")
     result = _python(code, tmp_path)

@@ -11,9 +11,9 @@ from app import api
 from app.gpu.offscreen import OffscreenTarget
 from app.gpu.renderer import Renderer
 from app.meshes import load_mesh, prepare_mesh
-from app.orbit import ORBIT_DEGREES_PER_PIXEL, OrbitCamera
 from app.uniforms import frame_uniforms
-from app.viewer_cull import beyond_near_plane, closed_outward
+from app.viewer.cull import beyond_near_plane, closed_outward
+from app.viewer.orbit import ORBIT_DEGREES_PER_PIXEL, OrbitCamera
 
 
 def prepared_mesh(spec, crease_angle=30.0):
@@ -65,7 +65,7 @@ def test_skipping_back_faces_of_closed_meshes_changes_no_pixel(egl_ctx, mode):
 
 
 def test_the_viewer_skips_back_faces_only_when_the_rule_allows(egl_ctx, tmp_path):
-    from app.viewer_core import ViewerCore
+    from app.viewer.core import ViewerCore
 
     core = ViewerCore(egl_ctx, screenshot_dir=tmp_path)
     try:

@@ -26,7 +26,7 @@ from app import api
 from app.cli import main as cli_main
 from app.resources import scenes_dir
 from app.shading import MODE_NAMES, MODES
-from app.viewer_views import comparison_viewports, panel_camera
+from app.viewer.views import comparison_viewports, panel_camera
 from tests.cli_util import REPO
 
 pytestmark = [

@@ -17,8 +17,8 @@ from tests.cli_util import REPO
 SCRIPT = r'''
 import json
 from moderngl_window.timers.clock import Timer
-from app.viewer import ViewerApp, _open_window
-from app.viewer_core import ViewerCore
+from app.viewer.window import ViewerApp, _open_window
+from app.viewer.core import ViewerCore
 
 wnd = _open_window("headless", (64, 48))
 app = ViewerApp(ctx=wnd.ctx, wnd=wnd, timer=Timer(),

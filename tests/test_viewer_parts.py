@@ -10,9 +10,9 @@ import pytest
 from PIL import Image
 
 from app.errors import ShadelabError
-from app.viewer_hud import frame_time_line, listed
-from app.viewer_shot import save_new_png, screenshot_stem
-from app.viewer_timing import FrameTimer, timer_queries_meaningful
+from app.viewer.hud import frame_time_line, listed
+from app.viewer.shot import save_new_png, screenshot_stem
+from app.viewer.timing import FrameTimer, timer_queries_meaningful
 
 
 class FakeQuery:

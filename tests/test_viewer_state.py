@@ -10,7 +10,7 @@ import pytest
 from app.prepared import MeshCache, prepare_scene
 from app.scene import MAX_SHININESS, Camera, Light, Material, Scene, SceneObject
 from app.shading import MODE_NAMES, TERM_VIEWS
-from app.viewer_state import LIGHT_ORBIT_DEGREES_PER_SECOND, Effect, ViewerState, prune, restage
+from app.viewer.state import LIGHT_ORBIT_DEGREES_PER_SECOND, Effect, ViewerState, prune, restage
 
 CUBE = "builtin:cube"
 

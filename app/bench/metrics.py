@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.bench.truth import TruthImage
 from app.frame import Frame, to_unorm8
-from app.truth import TruthImage
 
 HIGHLIGHT_FRACTION = 0.1  # highlight region: true specular >= this fraction of its peak
 PERCENTILE = 99.0

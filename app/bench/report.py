@@ -148,10 +148,11 @@ def render_report(results: dict) -> str:
         "The answer (the cheapest method and tessellation for each error budget) is the last "
         "section.", "",
         "## How it is measured", "",
-        "- **Ground truth** (`app/truth.py`): for every pixel centre (i + 0.5, j + 0.5) a float64 "
-        "ray from the eye through the same perspective and view; the first hit of the true "
-        "sphere (quadratic) or torus (quartic: batched companion-matrix eigenvalues, Newton-"
-        "polished, verified on the exact distance function) with its true normal; shaded by "
+        "- **Ground truth** (`app/bench/truth.py`): for every pixel centre (i + 0.5, j + 0.5) "
+        "a float64 ray from the eye through the same perspective and view; the first hit of "
+        "the true sphere (quadratic) or torus (quartic: batched companion-matrix "
+        "eigenvalues, Newton-polished, verified on the exact distance function) with its "
+        "true normal; shaded by "
         "`app/reference/shade.py`'s `Lighting` (the mirror of lighting.glsl) fed with the "
         "view-space uniforms of `frame_uniforms`, in float64, with the exact specular power.",
         "- **Error** over the pixels both the GPU and the truth cover. A pixel's error is its "

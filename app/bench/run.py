@@ -14,10 +14,10 @@ from app.bench.cases import Plan, Surface
 from app.bench.metrics import error_stats
 from app.bench.stand_in import MeshCase
 from app.bench.timing import Draw, general_uniforms, geometry_cost, time_blocks
+from app.bench.truth import TruthImage, cast, file_positions, surface_for
 from app.frame import Frame, assert_finite
 from app.prepared import MeshCache, prepare_scene
 from app.shading import MODE_NAMES
-from app.truth import TruthImage, cast, file_positions, surface_for
 from app.uniforms import frame_uniforms
 
 

@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
+from app.bench.truth import TruthImage
 from app.meshes import mesh_from_arrays
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.scene import fitted_scene
-from app.truth import TruthImage
 from app.uniforms import frame_uniforms
 
 

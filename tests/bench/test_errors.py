@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from app.bench.metrics import error_stats
+from app.bench.truth import cast
 from app.shading import MODE_NAMES
-from app.truth import cast
 from app.uniforms import frame_uniforms
 from tests.bench.scenes import sphere_scene
 

@@ -10,8 +10,8 @@ import numpy as np
 from app.bench.answer import answers, pareto_front
 from app.bench.metrics import HIGHLIGHT_FRACTION, error_stats
 from app.bench.schema import validate
+from app.bench.truth import TruthImage
 from app.frame import Frame, to_unorm8
-from app.truth import TruthImage
 
 
 def _truth(color, covered, specular):

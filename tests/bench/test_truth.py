@@ -1,4 +1,4 @@
-"""Ground truth (app/truth.py) against closed-form values at chosen pixels."""
+"""Ground truth (app/bench/truth.py) against closed-form values at chosen pixels."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from app.bench.cases import MATERIAL
+from app.bench.truth import Torus, cast, pixel_rays_view, surface_for
 from app.errors import ShadelabError
 from app.scene import Camera
-from app.truth import Torus, cast, pixel_rays_view, surface_for
 from app.uniforms import frame_uniforms
 from tests.analytic import equation, unit
 from tests.bench.scenes import icosphere, sphere_scene, torus

@@ -80,7 +80,9 @@ def sphere_scene(mode="phong", two_sided=False, lights=None, size=(96, 96), spec
     sphere = trimesh.creation.icosphere(subdivisions=2)
     mesh = prepared_mesh(sphere.vertices, sphere.faces)
     camera = Camera(eye=(0.4, 0.5, 3.2), target=(0, 0, 0), up=(0, 1, 0), fov_y=45)
-    return array_scene([(mesh, SHINY)], lights=[LIGHTS["point"], LIGHTS["directional"]] if lights is None else lights,
+    if lights is None:
+        lights = [LIGHTS["point"], LIGHTS["directional"]]
+    return array_scene([(mesh, SHINY)], lights=lights,
                        camera=camera, size=size, ambient=AMBIENT, two_sided=two_sided,
                        specular=specular, mode=mode)
 

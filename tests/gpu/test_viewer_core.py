@@ -21,9 +21,9 @@ from app.gpu import renderer as renderer_module
 from app.gpu.offscreen import OffscreenTarget
 from app.shading import MODE_NAMES
 from app.uniforms import frame_uniforms
-from app.viewer_core import ViewerCore, load_for_view
-from app.viewer_hud import hud_lines
-from app.viewer_views import comparison_viewports, panel_camera
+from app.viewer.core import ViewerCore, load_for_view
+from app.viewer.hud import hud_lines
+from app.viewer.views import comparison_viewports, panel_camera
 
 SPHERE = "builtin:icosphere?subdivisions=2"
 CUBE = "builtin:cube"
@@ -123,7 +123,7 @@ def test_msaa_screenshot_equals_render_with_samples(egl_ctx, tmp_path):
 
 
 def test_screenshots_get_new_names_and_never_overwrite(core, monkeypatch):
-    monkeypatch.setattr("app.viewer_shot.time.strftime", lambda fmt: "20240101-000000")
+    monkeypatch.setattr("app.viewer.shot.time.strftime", lambda fmt: "20240101-000000")
     folder = core.screenshot_dir
     folder.mkdir(parents=True)
     taken = folder / "builtin-icosphere-subdivisions-2-phong-20240101-000000-001.png"

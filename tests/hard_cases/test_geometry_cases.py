@@ -394,8 +394,8 @@ def test_a_camera_looking_along_up_is_refused_and_the_orbit_camera_never_gets_th
     # used to render an empty image without a word. The viewer's orbit camera clamps its
     # pitch: at the clamp the render is finite and agreeing on both engines.
     from app import api
-    from app.orbit import PITCH_LIMIT, OrbitCamera
     from app.scene import load_scene
+    from app.viewer.orbit import PITCH_LIMIT, OrbitCamera
 
     body = '[[object]]\nmesh = "builtin:icosphere?subdivisions=1"\n'
     for eye in ("[0, -5, 0]", "[1e-9, 5, 0]"):

@@ -10,7 +10,7 @@ import re
 
 import numpy as np
 
-from app.polygons import PolygonError, triangulate_faces
+from app.meshes.polygons import PolygonError, triangulate_faces
 
 _HEADER = re.compile(r"^\s*(ST)?(C)?(N)?(4)?(n)?OFF(?=\s)", re.IGNORECASE)
 # the fewest bytes a vertex line ("0 0 0\n") and a face line ("3 0 1 2\n") can take

@@ -20,12 +20,12 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from app.bezier_patches import PatchError, read_patches
 from app.errors import ShadelabError
-from app.mesh_limits import SizeError, check_ply, stl_is_binary
-from app.obj_text import ObjTextError, fixed_obj_text
-from app.off_reader import OffError, read_off
-from app.polygons import PolygonError, triangulate_faces
+from app.meshes.bezier_patches import PatchError, read_patches
+from app.meshes.limits import SizeError, check_ply, stl_is_binary
+from app.meshes.obj_text import ObjTextError, fixed_obj_text
+from app.meshes.off_reader import OffError, read_off
+from app.meshes.polygons import PolygonError, triangulate_faces
 
 MAX_TRIANGLES = 20_000_000  # after instancing: a small glTF can repeat a mesh many times
 ARCHIVES = {"zip", "bz2", "gz", "tgz", "tar", "xz", "7z"}

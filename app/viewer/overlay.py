@@ -8,9 +8,9 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from app.keymap import help_rows
 from app.shading import MODES
-from app.viewer_hud import hud_lines
+from app.viewer.hud import hud_lines
+from app.viewer.keymap import help_rows
 
 _FIXED = (imgui.WindowFlags_.no_decoration | imgui.WindowFlags_.always_auto_resize
           | imgui.WindowFlags_.no_saved_settings | imgui.WindowFlags_.no_focus_on_appearing

@@ -2,7 +2,7 @@
 
 The window turns key, mouse, resize and drop events into ViewerCore calls, copies the
 core's 3D image to its framebuffer and draws the HUD and panel (imgui) on top. Key events
-go through app/keymap.py: printable keys as typed characters (layout-independent: "+" and
+go through app/viewer/keymap.py: printable keys as typed characters (layout-independent: "+" and
 "[" work everywhere), the others by key name. Keys typed into a panel widget never reach the
 shortcuts.
 """
@@ -17,8 +17,8 @@ from moderngl_window.timers.clock import Timer
 
 from app.demo import display_available
 from app.errors import ShadelabError
-from app.keymap import KEY_NAMES, action_for_char, action_for_key
-from app.viewer_core import ViewerCore, load_for_view
+from app.viewer.core import ViewerCore, load_for_view
+from app.viewer.keymap import KEY_NAMES, action_for_char, action_for_key
 
 DEFAULT_WINDOW = "pyglet"
 MAX_FPS = 60.0  # a frame cap: without vsync (Xvfb, software GL) the loop would spin
@@ -108,7 +108,7 @@ class ViewerApp(mglw.WindowConfig):
         self.imgui = _imgui_renderer(self.wnd)
         self.panel = None
         if self.imgui is not None:
-            from app.viewer_panel import Panel
+            from app.viewer.panel import Panel
             self.panel = Panel()
         self._drag: str | None = None
         self._title = ""
@@ -137,7 +137,7 @@ class ViewerApp(mglw.WindowConfig):
     def _overlays(self, frame_time: float) -> None:
         from imgui_bundle import imgui
 
-        from app.viewer_overlay import draw_overlays
+        from app.viewer.overlay import draw_overlays
 
         io = imgui.get_io()
         io.delta_time = max(frame_time, 1e-4)

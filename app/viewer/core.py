@@ -1,6 +1,6 @@
 """The viewer without its window: scene, state, camera, drawing and screenshots for one context.
 
-The window (app/viewer.py) only turns events into calls here and shows `present()`'s image;
+The window (app/viewer/window.py) only turns events into calls here and shows `present()`'s image;
 everything else runs the same under a headless context, which is how the tests drive it.
 The 3D image is drawn into an offscreen 8-bit target of the window's size, exactly as
 ``shadelab render`` draws a PNG, then copied to the window; the HUD and panel are drawn on
@@ -20,17 +20,17 @@ from app.capture import metadata
 from app.errors import ShadelabError
 from app.gpu.offscreen import OffscreenTarget, parking_framebuffer, renderer_string
 from app.gpu.renderer import Renderer
-from app.orbit import OrbitCamera
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.scene import Camera, Scene
 from app.shading import MODE_NAMES, MODES
 from app.uniforms import frame_uniforms
-from app.viewer_cull import CullPolicy
-from app.viewer_hud import listed
-from app.viewer_shot import save_new_png, screenshot_stem
-from app.viewer_state import Effect, ViewerState, prune, restage
-from app.viewer_timing import FrameTimer
-from app.viewer_views import View, comparison_viewports, panel_camera
+from app.viewer.cull import CullPolicy
+from app.viewer.hud import listed
+from app.viewer.orbit import OrbitCamera
+from app.viewer.shot import save_new_png, screenshot_stem
+from app.viewer.state import Effect, ViewerState, prune, restage
+from app.viewer.timing import FrameTimer
+from app.viewer.views import View, comparison_viewports, panel_camera
 
 MESSAGE_SECONDS = 6.0  # how long the HUD shows a message
 ERROR_SECONDS = 12.0

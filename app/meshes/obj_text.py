@@ -4,7 +4,7 @@ trimesh resolves a negative (relative) index against the end of the whole file, 
 right only when every vertex comes before every face, and it fans every polygon from its
 first corner, which is wrong for a concave one. Both are repaired in the text: relative
 indices become absolute where vertices follow faces, and each concave polygon's line is
-replaced by triangle lines (same v/vt/vn tokens) from app.polygons.
+replaced by triangle lines (same v/vt/vn tokens) from app.meshes.polygons.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import re
 import numpy as np
 import trimesh
 
-from app.polygons import PolygonError, triangulate_polygons
+from app.meshes.polygons import PolygonError, triangulate_polygons
 
 _FACE_LINE = re.compile(r"^f[ \t]+([^\n#]*)", re.MULTILINE)
 _POLYGON_LINE = re.compile(r"^f((?:[ \t]+[^\s#]+){4,})[ \t]*(?:#[^\n]*)?$", re.MULTILINE)

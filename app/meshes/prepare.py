@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.mesh_normals import (
+from app.meshes import MeshData, PreparedMesh
+from app.meshes.normals import (
     corner_weights,
     crease_groups,
     edge_pairs,
@@ -13,7 +14,6 @@ from app.mesh_normals import (
     unit_rows,
     weld_rows,
 )
-from app.meshes import MeshData, PreparedMesh
 
 
 def prepared(mesh: MeshData, normals: str, crease_angle: float) -> PreparedMesh:

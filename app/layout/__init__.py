@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.corner_matching import UNMATCHED, match_corners
 from app.errors import ShadelabError
+from app.layout.matching import UNMATCHED, match_corners
 from app.meshes import PreparedMesh
 
 # The provoking-vertex convention, recorded once: GL's default, LAST_VERTEX_CONVENTION, so

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import ShadelabError
-from app.mesh_normals import triangle_vectors
+from app.meshes.normals import triangle_vectors
 from app.scene import NORMAL_SOURCES
 
 # Coordinates beyond this are refused: float32 squared lengths (shading) stay finite.
@@ -57,14 +57,16 @@ class PreparedMesh:
 
 def load_mesh(spec: str) -> MeshData:
     """Load a mesh file (any format trimesh reads) or a builtin ("builtin:torus?major=1")."""
-    from app import mesh_builtins
+    from app.meshes import builtins as mesh_builtins
 
     if not isinstance(spec, str) or not spec.strip():
         raise ShadelabError(f"a mesh must be a file path or builtin:NAME, got {spec!r}")
     if mesh_builtins.is_builtin(spec):
         positions, faces = mesh_builtins.builtin_arrays(spec)
         return _validated(positions, faces, None, spec, ())
-    from app import mesh_files  # imports trimesh (~0.5 s with scipy): only for files
+    from app.meshes import (
+        files as mesh_files,  # imports trimesh (~0.5 s with scipy): only for files
+    )
 
     raw = mesh_files.read_mesh_file(spec)
     return _validated(raw.positions, raw.faces, raw.normals, spec, raw.warnings)
@@ -177,6 +179,6 @@ def prepare_mesh(mesh: MeshData, normals: str = "file", crease_angle: float = 30
     if not 0.0 <= crease <= 180.0:
         raise ShadelabError(f"crease_angle must be 0..180 degrees, got {crease_angle!r}",
                             mesh.name)
-    from app.mesh_prepare import prepared
+    from app.meshes.prepare import prepared
 
     return prepared(mesh, normals, crease)
