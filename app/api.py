@@ -24,7 +24,7 @@ from app.scene import Scene, fitted_scene, load_scene, resolve_mesh_spec
 from app.shading import MODE_NAMES
 from app.uniforms import frame_uniforms
 
-_MESHES = MeshCache()
+_MESHES = MeshCache(limit=8)
 _ENGINES: dict[str, object] = {}
 
 SCENE_SUFFIXES = (".toml",)

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.errors import ShadelabError
 from app.layout import Layout, build_layout
 from app.meshes import MeshData, PreparedMesh, load_mesh, prepare_mesh
 from app.scene import Scene, SceneObject
@@ -32,22 +33,32 @@ class PreparedObject:
 
 @dataclass
 class MeshCache:
-    """Loaded and prepared meshes, reused across scenes (the viewer re-prepares live)."""
+    """Loaded and prepared meshes, reused across scenes (the viewer re-prepares live).
+
+    With a `limit`, each table keeps at most that many entries, least recently used out
+    first, so a long-lived process rendering many meshes does not grow without bound."""
 
     loaded: dict[str, MeshData] = field(default_factory=dict)
     prepared: dict[tuple, tuple[PreparedMesh, Layout]] = field(default_factory=dict)
+    limit: int | None = None
 
     def load(self, spec: str) -> MeshData:
         if spec not in self.loaded:
             self.loaded[spec] = load_mesh(spec)
-        return self.loaded[spec]
+        return self._used(self.loaded, spec)
 
     def prepare(self, spec: str, normals: str, crease_angle: float) -> tuple[PreparedMesh, Layout]:
         key = (spec, normals, float(crease_angle))
         if key not in self.prepared:
             mesh = prepare_mesh(self.load(spec), normals=normals, crease_angle=crease_angle)
             self.prepared[key] = (mesh, build_layout(mesh))
-        return self.prepared[key]
+        return self._used(self.prepared, key)
+
+    def _used(self, table: dict, key):
+        table[key] = table.pop(key)  # most recently used last
+        while self.limit is not None and len(table) > self.limit:
+            del table[next(iter(table))]
+        return table[key]
 
 
 @dataclass(frozen=True)
@@ -78,8 +89,13 @@ def prepare_scene(scene: Scene, cache: MeshCache | None = None) -> PreparedScene
     cache = cache or MeshCache()
     objects = []
     offset = 0
-    for spec in scene.objects:
-        mesh, layout = cache.prepare(spec.mesh, spec.normals, spec.crease_angle)
+    for index, spec in enumerate(scene.objects):
+        try:
+            mesh, layout = cache.prepare(spec.mesh, spec.normals, spec.crease_angle)
+        except ShadelabError as exc:  # name the scene file too, not only the mesh
+            if scene.source is None or scene.source == spec.mesh:
+                raise
+            raise ShadelabError(f"[[object]] #{index + 1} mesh: {exc}", scene.source) from None
         model = model_matrix(spec.translate, spec.rotate, spec.scale, mesh.center)
         radius = float(np.sqrt(np.max(np.sum(mesh.positions ** 2, axis=1))))
         objects.append(PreparedObject(spec, mesh, layout, model, offset, radius))

@@ -131,3 +131,25 @@ def test_parse_scene_rejects_non_table_sections():
         parse_scene({"camera": {"eye": [0, 0, 1]}, "light": 1, "object": [{"mesh": "x"}]})
     assert math.isclose(parse_scene({"camera": {"eye": [0, 0, 1]},
                                      "object": [{"mesh": "builtin:cube"}]}).camera.fov_y, 45)
+
+
+def test_a_bad_mesh_in_a_scene_names_the_scene_file_and_the_object(tmp_path):
+    text = GOOD.replace('mesh = "mesh.obj"', 'mesh = "builtin:icosphere?subdivisions=99"')
+    path = write(tmp_path, text)
+    line = assert_clean_error(run_cli("render", path, "-o", tmp_path / "o.png"), str(path),
+                              "[[object]] #1 mesh", "subdivisions must be in 0..8")
+    assert line.count("builtin:icosphere?subdivisions=99") == 1
+    missing = write(tmp_path, GOOD, "missing.toml")  # mesh.obj does not exist beside it
+    assert_clean_error(run_cli("render", missing, "-o", tmp_path / "o.png"), str(missing),
+                       str(tmp_path / "mesh.obj"))
+
+
+def test_the_mesh_cache_keeps_at_most_its_limit_most_recent_first():
+    from app.prepared import MeshCache
+
+    cache = MeshCache(limit=2)
+    for sections in (3, 4, 5, 4):
+        cache.prepare(f"builtin:cone?sections={sections}", "file", 30.0)
+    assert [key[0] for key in cache.prepared] == ["builtin:cone?sections=5",
+                                                 "builtin:cone?sections=4"]
+    assert sorted(cache.loaded) == ["builtin:cone?sections=4", "builtin:cone?sections=5"]
