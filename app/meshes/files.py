@@ -60,6 +60,9 @@ def read_mesh_file(spec: str) -> RawMesh:
             raise ShadelabError("is too large to load (out of memory)", spec) from None
         except (SizeError, OffError, ObjTextError, PolygonError, PatchError) as exc:
             raise ShadelabError(f"not a readable {kind.upper()} file: {exc}", spec) from None
+        except FileNotFoundError as exc:  # a glTF/OBJ names a buffer or file beside it
+            raise ShadelabError(f"refers to a file that is not there: {exc.filename or exc}",
+                                spec) from None
         except Exception as exc:  # noqa: BLE001 - a third-party parser fed untrusted bytes
             raise ShadelabError(f"not a readable {kind.upper()} file "
                                 f"({type(exc).__name__}: {_first_line(exc)})", spec) from None
