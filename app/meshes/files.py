@@ -149,6 +149,12 @@ def _read_patches(data: bytes, path: Path, kind: str) -> RawMesh:
 
 
 def _read_gltf(data: bytes, path: Path, kind: str) -> RawMesh:
+    if kind == "gltf":  # trimesh answers broken JSON with a confusing missing "model.gltf"
+        try:
+            json.loads(data)
+        except ValueError as exc:
+            raise ShadelabError(f"not a readable GLTF file (invalid JSON: {exc})",
+                                str(path)) from None
     if DRACO in _gltf_extensions(data, kind) and importlib.util.find_spec("DracoPy") is None:
         _refuse_draco(str(path))
     return _read_scene(data, path, kind)
