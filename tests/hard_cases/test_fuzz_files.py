@@ -4,7 +4,7 @@ Each file is truncated at several points (1 byte, a third, two thirds, all but t
 and copied with random bytes replaced, all seeded by the file's name; SHADELAB_FUZZ_SCALE
 adds truncation points and flip copies. Most runs call app.cli.main in this process; a
 sample (and the declared-size attacks) run as real processes, whose peak memory is bounded
-by what the file's size justifies. tests/test_mesh_files.py keeps a small sample of its own
+by what the file's size justifies. tests/meshes/test_mesh_files.py keeps a small sample of its own
 at the loader level.
 """
 

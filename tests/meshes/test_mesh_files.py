@@ -56,7 +56,7 @@ EXPECTED = {
     "box_UTF16BE.obj": (12, 0, 8, True),
     "comments.off": (12, 0, 8, True),
     "Cube_quads.off": (12, 0, 8, True),
-    # Bezier patches, tessellated here (tests/test_bezier_patches.py checks the surface)
+    # Bezier patches, tessellated here (tests/meshes/test_bezier_patches.py checks the surface)
     "newell_teapot.patches": (32 * 12 * 12 * 2 - 8 * 12, 0, 4657, False),
 }
 # file: the clear error it must give instead
