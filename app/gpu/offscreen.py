@@ -114,12 +114,13 @@ class OffscreenTarget:
                 color_source = (self._resolves[1][1], 0)
 
         def image(source, dtype, components):
-            # glReadPixels packs exactly the components asked for (RGB, not RGBA)
+            # glReadPixels packs exactly the components asked for (RGB, not RGBA), straight
+            # into a fresh array; the flip to row 0 at the top is a view, not a copy
             fbo, attachment = source
-            data = fbo.read(components=components, attachment=attachment, alignment=1,
-                            dtype={np.uint8: "f1", np.float32: "f4", np.int32: "i4"}[dtype])
-            data = np.frombuffer(data, dtype).reshape(h, w, components)
-            return np.flipud(data if components > 1 else data[..., 0]).copy()  # GL row 0: bottom
+            data = np.empty((h, w, components), dtype)
+            fbo.read_into(data, components=components, attachment=attachment, alignment=1,
+                          dtype={np.uint8: "f1", np.float32: "f4", np.int32: "i4"}[dtype])
+            return (data if components > 1 else data[..., 0])[::-1]  # GL row 0: bottom
 
         out = {"color8": image(color8_source, np.uint8, 3),
                "color": None, "face": None, "depth": None}

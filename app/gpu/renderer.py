@@ -50,6 +50,11 @@ def upload_value(uniform, value: np.ndarray) -> None:
     uniform.write(np.ascontiguousarray(value).tobytes())
 
 
+def writes_face_ids(fbo: moderngl.Framebuffer) -> bool:
+    """Whether `fbo` is an analysis target (colour, face id, 8-bit colour: shaders/outputs.glsl)."""
+    return len(fbo.color_attachments or ()) >= 3
+
+
 class Renderer:
     """Owns GPU buffers and programs for one context; draws into any framebuffer."""
 
@@ -104,8 +109,9 @@ class Renderer:
         return vao
 
     # ---------------------------------------------------------------- drawing
-    def program_for(self, mode: str, uniforms: FrameUniforms, general: bool = False):
-        defines = uniforms.specialisation.defines()
+    def program_for(self, mode: str, uniforms: FrameUniforms, general: bool = False,
+                    face_ids: bool = False):
+        defines = {**uniforms.specialisation.defines(), "FACE_IDS": int(face_ids)}
         if general:  # the benchmark baseline: maximum-size arrays, counts at run time
             defines.update(GENERAL=1, NUM_POINT_LIGHTS=MAX_LIGHTS, NUM_DIR_LIGHTS=MAX_LIGHTS)
         shader = MODES[mode].shader
@@ -132,7 +138,7 @@ class Renderer:
             ctx.enable(moderngl.CULL_FACE)
         ctx.depth_func = "<"  # moderngl records '<=' but never tells GL: set it ourselves
         ctx.provoking_vertex = PROVOKING_CONVENTION  # write-only in moderngl: always set
-        program = self.program_for(mode, uniforms, general)
+        program = self.program_for(mode, uniforms, general, writes_face_ids(fbo))
         self._write(program, uniforms.values)
         for obj, obj_uniforms in zip(self.prepared.objects, uniforms.objects, strict=True):
             self._write(program, obj_uniforms.values)
@@ -157,7 +163,8 @@ class Renderer:
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE | moderngl.BLEND)
         ctx.depth_func = "<="
-        program = self.programs.get("wireframe.vert", "wireframe.frag", {})
+        program = self.programs.get("wireframe.vert", "wireframe.frag",
+                                    {"FACE_IDS": int(writes_face_ids(fbo))})
         self._write(program, uniforms.values)
         program["u_wire_color"].value = tuple(float(c) for c in color)
         ctx.wireframe = True
