@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -30,6 +29,7 @@ from pathlib import Path
 
 import moderngl
 import numpy as np
+from timing import machine_line, median_time
 
 from app import api
 from app.gpu.engine import GLEngine
@@ -84,17 +84,6 @@ def scene_for(subdivisions: int, size: int) -> Scene:
                                       material=MATERIAL),),
                  lights=(LIGHT,), ambient=(1.0, 1.0, 1.0),
                  render=RenderSettings(size=(size, size)))
-
-
-def median_time(frame, repeats: int, warmup: int = 2) -> float:
-    for _ in range(warmup):
-        frame()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        frame()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 class Baseline:
@@ -169,8 +158,8 @@ def measure_mesh(ctx, engine, subdivisions: int, size: int, repeats: int) -> Non
     results = {name: ([], []) for name in variants}
     for _ in range(3):
         for name, (frame, draw) in variants.items():
-            results[name][0].append(median_time(frame, max(1, repeats // 3)))
-            results[name][1].append(median_time(draw, max(1, repeats // 3)))
+            results[name][0].append(median_time(frame, max(1, repeats // 3), warmup=2))
+            results[name][1].append(median_time(draw, max(1, repeats // 3), warmup=2))
     base_frame = statistics.median(results["baseline"][0])
     base_draw = statistics.median(results["baseline"][1])
     for name, (frames, draws) in results.items():
@@ -190,9 +179,7 @@ def main(argv=None) -> int:
 
     ctx = shared_context()
     engine = GLEngine(ctx)
-    print(f"renderer: {renderer_string(ctx)}; cores: {os.cpu_count()}; "
-          f"LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', '(default)')}; "
-          f"{platform.processor() or platform.machine()}")
+    print(f"renderer: {renderer_string(ctx)}; {machine_line()}")
     print(f"size {args.size}x{args.size}, no MSAA; median of {args.repeats} after warm-up; "
           "frame = clear + draw + 8-bit readback")
     header = (f"{'faces':>8} {'variant':<16} {'frame ms':>9} {'x base':>7} "

@@ -14,14 +14,11 @@ depth, interpolation). Then how the time grows with faces (fixed pixels) and wit
 from __future__ import annotations
 
 import argparse
-import os
-import platform
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
 import trimesh
+from timing import machine_line, median_time
 
 from app.reference.clip import assemble
 from app.reference.coverage import triangle_setup
@@ -30,16 +27,6 @@ from app.reference.vertex import mat_vec_f32
 from app.transforms import look_at, perspective
 
 SHARED_MESHES = Path(__file__).resolve().parents[2] / "shared" / "meshes"
-
-
-def median_time(run, repeats: int) -> float:
-    run()  # warm-up: first-touch allocations
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        run()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def camera_clip(positions: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
@@ -98,9 +85,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="skip the largest cases")
     args = parser.parse_args()
 
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    print(f"machine: {platform.processor() or platform.machine()}, {cores} cores usable "
-          f"({os.cpu_count()} online), Python {platform.python_version()}, NumPy {np.__version__}")
+    print(machine_line())
     print(f"median of {args.repeats} warm runs; times in seconds; no GL involved\n")
 
     plan = [(4, 256), (5, 256), (6, 256), (7, 256), (7, 128), (7, 512)]

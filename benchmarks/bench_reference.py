@@ -15,12 +15,11 @@ cover, depth, interpolate) and the fragment stage (Phong lighting).
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
+from timing import machine_line
 
 from app import api
 from app.reference.render import ReferenceEngine
@@ -81,9 +80,7 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="skip the 1024x1024 case")
     args = parser.parse_args()
 
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    print(f"machine: {platform.processor() or platform.machine()}, {cores} cores usable "
-          f"({os.cpu_count()} online), Python {platform.python_version()}, NumPy {np.__version__}")
+    print(machine_line())
     print(f"ReferenceEngine.render, median of {args.repeats} warm runs; no GL involved\n")
     engine = ReferenceEngine()
     icosphere = "builtin:icosphere?subdivisions={}".format
