@@ -32,7 +32,8 @@ def test_png_is_gl_8bit_with_metadata_chunks(tmp_path):
     assert image.size == (96, 64) and image.mode == "RGB"
     text = image.text
     assert text["mode"] == "phong" and text["scene"] == str(SCENE)
-    assert "llvmpipe" in text["renderer"] or text["renderer"]  # the GL renderer string
+    assert text["renderer"] == api.engine("gl").renderer_string  # GL_RENDERER (GL_VERSION)
+    assert text["engine"] == "gl"
     camera = json.loads(text["camera"])
     assert camera["eye"] == [0.0, 0.6, 3.4] and camera["near"] < camera["far"]
     material = json.loads(text["material"])
