@@ -5,8 +5,8 @@
 Per mesh: V, F, layout vertex count, its ratio to max(V, F), the triangle-soup count 3F,
 whether the count is optimal (scipy's Hopcroft-Karp maximum matching as the oracle), the
 first call's time and the median of the warm repeats. Then, side by side on the 1.3M-face
-icosphere: trimesh's vertex_normals against the layout (and against prepare_mesh + layout
-where app.meshes is implemented), for the issue's "within 2x of vertex_normals" target.
+icosphere: trimesh's vertex_normals against the layout and against prepare_mesh + layout, for
+the issue's "within 2x of vertex_normals" target.
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ def welded_meshes():
 
 
 def app_meshes():
-    """The same through app.meshes (default normals, 30-degree creases), where implemented."""
+    """The same through app.meshes (default normals, 30-degree creases)."""
     from app import meshes
 
     specs = [f"builtin:icosphere?subdivisions={s}" for s in (3, 6)] + ["builtin:torus"]
@@ -84,9 +84,6 @@ def app_meshes():
     for spec in specs:
         try:
             mesh = meshes.prepare_mesh(meshes.load_mesh(spec))
-        except NotImplementedError:
-            print("(app.meshes is not implemented yet)")
-            return
         except ShadelabError as exc:
             print(f"({spec}: {exc})")
             continue
@@ -131,11 +128,7 @@ def against_vertex_normals(repeats: int) -> None:
           f"({layout_s / normals_s:.2f}x vertex_normals)")
     from app import meshes
 
-    try:
-        loaded = meshes.mesh_from_arrays(vertices, faces, name="icosphere 8")
-    except NotImplementedError:
-        print("  prepare_mesh + layout     (app.meshes is not implemented yet)")
-        return
+    loaded = meshes.mesh_from_arrays(vertices, faces, name="icosphere 8")
     _, prepare_s, prepared = timed(lambda: meshes.prepare_mesh(loaded), repeats)
     _, layout_app_s, _ = timed(lambda: build_layout(prepared), repeats)
     total = prepare_s + layout_app_s

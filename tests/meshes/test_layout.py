@@ -268,10 +268,7 @@ def test_real_mesh_meets_the_target(shared_meshes, name):
 def prepared_through_app(spec, **options) -> PreparedMesh:
     from app.meshes import load_mesh, prepare_mesh
 
-    try:
-        return prepare_mesh(load_mesh(spec), **options)
-    except NotImplementedError:
-        pytest.skip("app.meshes load_mesh/prepare_mesh are not implemented in this checkout")
+    return prepare_mesh(load_mesh(spec), **options)
 
 
 APP_BUILTINS = ["builtin:icosphere", "builtin:torus", "builtin:cube", "builtin:uvsphere",
