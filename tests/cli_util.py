@@ -28,3 +28,19 @@ def assert_clean_error(result: subprocess.CompletedProcess, *fragments: str) -> 
     for fragment in fragments:
         assert fragment in lines[0], (fragment, lines[0])
     return lines[0]
+
+
+def modules_loaded_by(code: str, cwd=None) -> set[str]:
+    """Run `code` in a fresh interpreter; the names in sys.modules afterwards (an import
+    hygiene check: what a path really pulls in, not what it claims to)."""
+    probe = code + "\nimport sys\nprint('\\n'.join(sorted(sys.modules)))\n"
+    result = subprocess.run([sys.executable, "-c", probe], cwd=cwd or REPO, capture_output=True,
+                            text=True, timeout=120,
+                            env={**os.environ, "PYTHONPATH": str(REPO)})
+    assert result.returncode == 0, result.stderr
+    return set(result.stdout.split())
+
+
+def loaded_from(modules: set[str], *packages: str) -> list[str]:
+    """The modules that are one of `packages` or inside one."""
+    return sorted(m for m in modules if any(m == p or m.startswith(p + ".") for p in packages))

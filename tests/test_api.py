@@ -46,12 +46,8 @@ def test_no_egl_context_names_what_to_install(monkeypatch):
 
 
 def test_import_app_is_cheap_and_lazy():
-    import subprocess
-    import sys
+    from tests.cli_util import loaded_from, modules_loaded_by
 
-    code = ("import sys, app\n"
-            "heavy = [m for m in ('numpy', 'moderngl', 'trimesh', 'PIL', 'matplotlib')\n"
-            "         if m in sys.modules]\nprint(','.join(heavy))\n")
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            timeout=60)
-    assert result.returncode == 0 and result.stdout.strip() == "", result.stdout
+    modules = modules_loaded_by("import app")
+    assert "app" in modules
+    assert not loaded_from(modules, "numpy", "moderngl", "trimesh", "PIL", "matplotlib")

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -13,7 +11,7 @@ from PIL import Image
 from app import api
 from app.errors import ShaderError
 from app.shading import MODE_NAMES
-from tests.cli_util import REPO, assert_clean_error, run_cli
+from tests.cli_util import REPO, assert_clean_error, loaded_from, modules_loaded_by, run_cli
 
 SCENE = REPO / "assets" / "scenes" / "sphere.toml"
 SIZE = "96x64"
@@ -173,12 +171,10 @@ def test_a_broken_shader_is_a_clean_error_naming_file_and_line(tmp_path, egl_ctx
 
 
 def test_render_path_imports_no_window_plotting_or_trimesh_for_builtins(tmp_path):
-    code = ("import sys\nfrom app.cli import main\n"
-            f"main(['render', 'builtin:cube', '-o', r'{tmp_path / 'c.png'}', '--size', '8x8'])\n"
-            "bad = [m for m in ('moderngl_window', 'pyglet', 'imgui_bundle', 'matplotlib',\n"
-            "       'trimesh', 'scipy') if m in sys.modules]\n"
-            "print(','.join(bad))\n")
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                            cwd=REPO, timeout=60)
-    assert result.returncode == 0, result.stderr
-    assert result.stdout.strip() == "", f"imported on the render path: {result.stdout}"
+    modules = modules_loaded_by(
+        "from app.cli import main\n"
+        f"assert main(['render', 'builtin:cube', '-o', r'{tmp_path / 'c.png'}', "
+        "'--size', '8x8']) == 0\n", cwd=tmp_path)
+    assert not loaded_from(modules, "moderngl_window", "pyglet", "glfw", "imgui_bundle",
+                           "matplotlib", "trimesh", "scipy", "app.viewer")
+    assert "moderngl" in modules  # the check sees real imports

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
-from tests.cli_util import REPO, assert_clean_error, run_cli
+from tests.cli_util import assert_clean_error, loaded_from, modules_loaded_by, run_cli
 from tests.conftest import SHARED_MESHES
 
 
@@ -68,15 +66,11 @@ def test_info_on_a_scene_reports_each_object_with_its_own_settings(tmp_path):
 
 
 def test_info_imports_no_gl_window_or_plotting_module():
-    code = ("import sys, argparse\n"
-            "from app.info import info_main\n"
-            "info_main(argparse.Namespace(path='builtin:torus', json=True))\n"
-            "banned = ('moderngl', 'moderngl_window', 'pyglet', 'matplotlib', 'imgui_bundle')\n"
-            "print(sorted(m for m in sys.modules if m.split('.')[0] in banned))\n")
-    result = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
-                            text=True, timeout=120)
-    assert result.returncode == 0, result.stderr
-    assert result.stdout.strip().splitlines()[-1] == "[]"
+    modules = modules_loaded_by("import argparse\nfrom app.info import info_main\n"
+                                "info_main(argparse.Namespace(path='builtin:torus', json=True))")
+    assert not loaded_from(modules, "moderngl", "moderngl_window", "pyglet", "matplotlib",
+                           "imgui_bundle")
+    assert "app.layout" in modules  # the check sees real imports
 
 
 @pytest.mark.parametrize("make, fragment", [

@@ -43,16 +43,3 @@ def test_the_viewer_runs_headless_and_exits_cleanly(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "imgui.ini").exists()  # nothing left in the user's folder
-
-
-def test_headless_paths_never_import_window_code(tmp_path):
-    code = ("import sys\n"
-            "import app\n"
-            "from app.cli import main\n"
-            "assert main(['render', 'builtin:cube', '-o', 'cube.png', '--size', '32x24']) == 0\n"
-            "loaded = sorted(m for m in sys.modules\n"
-            "                if m.split('.')[0] in ('moderngl_window', 'imgui_bundle', 'pyglet',\n"
-            "                                       'glfw') or m.startswith('app.viewer'))\n"
-            "assert not loaded, loaded\n")
-    result = _python(code, tmp_path)
-    assert result.returncode == 0, result.stderr
