@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from functools import cache
 from pathlib import Path
 
 from app.errors import ShaderError
@@ -125,8 +124,3 @@ def _describe_failure(message: str, vs: ShaderSource, fs: ShaderSource, key: Pro
     first = re.search(r"([\w.]+):(\d+)", located)
     where = f"{first.group(1)}:{first.group(2)}" if first else f"{key.vertex}/{key.fragment}"
     return f"shader error in {where}: {located}"
-
-
-@cache
-def shader_files(shader: str) -> tuple[str, str]:
-    return f"{shader}.vert", f"{shader}.frag"

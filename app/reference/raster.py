@@ -15,9 +15,9 @@ import numpy as np
 from app.layout import PROVOKING_CORNER
 from app.reference.clip import Primitives, assemble
 from app.reference.coverage import Setup, covered_pixels, triangle_setup
+from app.transforms import DEPTH_BITS
 
-DEPTH_BITS = 24  # moderngl depth attachments are always GL_DEPTH_COMPONENT24
-DEPTH_MAX = (1 << DEPTH_BITS) - 1
+DEPTH_MAX = (1 << DEPTH_BITS) - 1  # GL_DEPTH_COMPONENT24, the only depth format moderngl has
 _NO_FRAGMENT = np.iinfo(np.int64).max
 CHUNK_FRAGMENTS = 1 << 17  # winning fragments interpolated per batch: bounded temporaries
 
