@@ -14,7 +14,6 @@ import logging
 import struct
 import warnings
 from contextlib import contextmanager
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +24,7 @@ from app.meshes.bezier_patches import PatchError, read_patches
 from app.meshes.limits import SizeError, check_ply, stl_is_binary
 from app.meshes.obj_text import ObjTextError, fixed_obj_text
 from app.meshes.off_reader import OffError, read_off
+from app.meshes.parts import RawMesh, RawPart, single_part
 from app.meshes.polygons import PolygonError, triangulate_faces
 
 MAX_TRIANGLES = 20_000_000  # after instancing: a small glTF can repeat a mesh many times
@@ -32,14 +32,6 @@ ARCHIVES = {"zip", "bz2", "gz", "tgz", "tar", "xz", "7z"}
 DRACO = "KHR_draco_mesh_compression"
 # trimesh messages about appearance only: shadelab ignores materials and textures
 _IRRELEVANT = ("image", "texture", "material", "mtl", "visual", "color", "uv")
-
-
-@dataclass
-class RawMesh:
-    positions: np.ndarray
-    faces: np.ndarray
-    normals: np.ndarray | None = None
-    warnings: list[str] = field(default_factory=list)
 
 
 def read_mesh_file(spec: str) -> RawMesh:
@@ -124,7 +116,7 @@ def _read_off(data: bytes, path: Path, kind: str) -> RawMesh:
     positions, faces, normals = read_off(data)
     if len(faces) == 0:
         raise ShadelabError(f"has no faces (a point cloud of {len(positions)} points)", str(path))
-    return RawMesh(positions, faces, normals)
+    return single_part(positions, faces, normals)
 
 
 def _read_ply(data: bytes, path: Path, kind: str) -> RawMesh:
@@ -140,12 +132,12 @@ def _read_ply(data: bytes, path: Path, kind: str) -> RawMesh:
         faces = triangulate_faces(positions, recorded[-1])
     elif np.ndim(faces) == 2 and np.shape(faces)[1] != 3:
         faces = triangulate_faces(positions, np.asarray(faces))
-    return RawMesh(positions, np.asarray(faces), loaded.get("vertex_normals"))
+    return single_part(positions, np.asarray(faces), loaded.get("vertex_normals"))
 
 
 def _read_patches(data: bytes, path: Path, kind: str) -> RawMesh:
     positions, faces = read_patches(data)
-    return RawMesh(positions, faces)
+    return single_part(positions, faces)
 
 
 def _read_gltf(data: bytes, path: Path, kind: str) -> RawMesh:
@@ -180,43 +172,38 @@ def _scene_mesh(scene: trimesh.Scene, spec: str) -> RawMesh:
         transform, geometry_name = scene.graph[node]
         geometry = scene.geometry.get(geometry_name)
         if isinstance(geometry, trimesh.Trimesh) and len(geometry.faces):
-            instances.append((np.asarray(transform, dtype=np.float64), geometry))
+            instances.append((node, np.asarray(transform, dtype=np.float64), geometry))
         elif geometry is not None:
             others[type(geometry).__name__] = others.get(type(geometry).__name__, 0) + 1
     if not instances:
         found = ", ".join(f"{n} {kind}" for kind, n in others.items()) or "no geometry"
         raise ShadelabError(f"has no faces to draw (found {found}: points or lines only?)", spec)
-    total = sum(len(geometry.faces) for _, geometry in instances)
+    total = sum(len(geometry.faces) for _, _, geometry in instances)
     if total > MAX_TRIANGLES:
         raise ShadelabError(f"has {total} triangles after instancing; the limit is "
                             f"{MAX_TRIANGLES}", spec)
-    raw = RawMesh(*_merged(instances))
+    raw = RawMesh([_instance_part(transform, geometry, node)
+                   for node, transform, geometry in instances])
     if others:
         raw.warnings.append("skipped parts without faces: "
                             + ", ".join(f"{n} {kind}" for kind, n in others.items()))
-    with_normals = sum("vertex_normals" in geometry._cache for _, geometry in instances)
+    with_normals = sum("vertex_normals" in geometry._cache for _, _, geometry in instances)
     if 0 < with_normals < len(instances):
         raw.warnings.append(f"{len(instances) - with_normals} of {len(instances)} parts have no "
                             "normals in the file")
     return raw
 
 
-def _merged(instances) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    positions, faces, normals, offset = [], [], [], 0
-    any_normals = any("vertex_normals" in geometry._cache for _, geometry in instances)
-    for transform, geometry in instances:  # one step per part, not per face
-        vertices = np.asarray(geometry.vertices, dtype=np.float64)
-        linear = transform[:3, :3]
-        positions.append(vertices @ linear.T + transform[:3, 3])
-        part_faces = np.asarray(geometry.faces, dtype=np.int64)
-        if np.linalg.det(linear) < 0:  # a mirroring transform: keep faces outward
-            part_faces = part_faces[:, [0, 2, 1]]
-        faces.append(part_faces + offset)
-        offset += len(vertices)
-        if any_normals:
-            normals.append(_transformed_normals(geometry, linear))
-    return (np.concatenate(positions), np.concatenate(faces),
-            np.concatenate(normals) if any_normals else None)
+def _instance_part(transform: np.ndarray, geometry: trimesh.Trimesh, node: str) -> RawPart:
+    """One mesh instance with its node transform applied (world coordinates of the file)."""
+    vertices = np.asarray(geometry.vertices, dtype=np.float64)
+    linear = transform[:3, :3]
+    faces = np.asarray(geometry.faces, dtype=np.int64)
+    if np.linalg.det(linear) < 0:  # a mirroring transform: keep faces outward
+        faces = faces[:, [0, 2, 1]]
+    normals = (_transformed_normals(geometry, linear)
+               if "vertex_normals" in geometry._cache else None)
+    return RawPart(str(node), vertices @ linear.T + transform[:3, 3], faces, normals)
 
 
 def _transformed_normals(geometry: trimesh.Trimesh, linear: np.ndarray) -> np.ndarray:
