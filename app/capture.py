@@ -106,14 +106,35 @@ def write_frames(out, prepared: PreparedScene, frames: list[Frame], engine: str)
         write_npy(out, stacked("color"))
 
 
-def render_main(args) -> int:
-    out = check_output_path(args.output)
+def check_render_arguments(args) -> None:
+    """Refuse contradictory or missing outputs before any work (exit status 2)."""
     if args.engine == "numpy" and args.samples:
         raise ShadelabError("--samples needs --engine gl (the reference renders no MSAA)")
+    if args.output is not None and args.out_dir is not None:
+        raise ShadelabError("give -o OUT (one output file) or --out-dir DIR (a folder for "
+                            "many), not both")
+    if args.output is None and args.out_dir is None:
+        raise ShadelabError("render needs -o OUT (one input) or --out-dir DIR (any number "
+                            "of inputs)")
+    if args.output is not None and len(args.paths) > 1:
+        raise ShadelabError(f"{len(args.paths)} inputs need --out-dir DIR (-o names one "
+                            "output file)")
+    if args.output is not None and args.jobs is not None:
+        raise ShadelabError("--jobs needs --out-dir DIR (one input renders in one process)")
+
+
+def render_main(args) -> int:
+    check_render_arguments(args)
+    if args.out_dir is not None:
+        from app.batch import batch_main
+
+        return batch_main(args)
+    out = check_output_path(args.output)
     modes = list(MODE_NAMES) if args.mode == "all" else [args.mode]
     # A PNG needs only GL's 8-bit image: the lean target skips the float, id and depth reads.
     analysis = out.suffix.lower() != ".png"
-    prepared, frames = render_modes(args.path, modes, args.size, args.engine, args.samples,
+    path = args.paths[0] if args.paths else None
+    prepared, frames = render_modes(path, modes, args.size, args.engine, args.samples,
                                     analysis)
     write_frames(out, prepared, frames, args.engine)
     w, h = frames[0].size

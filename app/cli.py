@@ -51,6 +51,16 @@ def parse_samples(text: str) -> int:
     return n
 
 
+def parse_jobs(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 1 <= n <= 256:
+        raise argparse.ArgumentTypeError(f"jobs must be 1..256, got {n}")
+    return n
+
+
 def _path_arg(p):
     p.add_argument("path", nargs="?", default=None,
                    help="scene .toml, mesh file or builtin:NAME (default: the bundled scene)")
@@ -79,9 +89,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", choices=MODE_CHOICES, default=None)
     p.set_defaults(handler="app.viewer.window:view_main")
 
-    p = sub.add_parser("render", help="render to .png, .npz or .npy without a window")
-    _path_arg(p)
-    p.add_argument("-o", "--output", required=True, help="output file: .png, .npz or .npy")
+    p = sub.add_parser("render", help="render to .png, .npz or .npy without a window",
+                       description="One input to one file (-o), or any number of inputs "
+                       "to one PNG each in a folder (--out-dir), rendered by --jobs worker "
+                       "processes.")
+    p.add_argument("paths", nargs="*", metavar="PATH",
+                   help="scene .toml, mesh file or builtin:NAME (default: the bundled scene); "
+                   "with --out-dir any number, and glob patterns are expanded")
+    p.add_argument("-o", "--output", default=None, help="output file: .png, .npz or .npy")
+    p.add_argument("--out-dir", default=None, metavar="DIR",
+                   help="write DIR/<name>.<mode>.png for every input (created if missing)")
+    p.add_argument("--jobs", type=parse_jobs, default=None, metavar="N",
+                   help="worker processes for --out-dir (default: the usable cores)")
     p.add_argument("--mode", choices=(*MODE_CHOICES, "all"), default=None,
                    help="shading method (default: the scene's); all = side-by-side triptych")
     p.add_argument("--size", type=parse_size, default=None, help="image size WxH")
