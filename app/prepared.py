@@ -10,7 +10,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.errors import ShadelabError
-from app.layout import Layout, build_layout
+from app.layout import Layout
+from app.layout.per_mode import MeshLayouts
+from app.layout.shared import SharedLayout
 from app.meshes import MeshData, PreparedMesh, load_mesh, prepare_mesh
 from app.scene import Scene, SceneObject
 from app.transforms import model_matrix
@@ -20,10 +22,19 @@ from app.transforms import model_matrix
 class PreparedObject:
     spec: SceneObject
     mesh: PreparedMesh
-    layout: Layout
+    layouts: MeshLayouts  # built per mode on first use, shared by every object of the mesh
     model: np.ndarray  # (4, 4) float64: world from recentred model coordinates
     face_offset: int  # face id of this object's first triangle
     radius: float  # bounding-sphere radius about the recentred origin, model units
+
+    @property
+    def layout(self) -> Layout:
+        """The provoking-vertex layout (flat's buffers; built now if it was not yet)."""
+        return self.layouts.provoking
+
+    def layout_for(self, mode: str) -> Layout | SharedLayout:
+        """The buffers `mode` draws (the GPU and the reference alike)."""
+        return self.layouts.for_mode(mode)
 
     @property
     def mirrored(self) -> bool:
@@ -39,7 +50,7 @@ class MeshCache:
     first, so a long-lived process rendering many meshes does not grow without bound."""
 
     loaded: dict[str, MeshData] = field(default_factory=dict)
-    prepared: dict[tuple, tuple[PreparedMesh, Layout]] = field(default_factory=dict)
+    prepared: dict[tuple, tuple[PreparedMesh, MeshLayouts]] = field(default_factory=dict)
     limit: int | None = None
 
     def load(self, spec: str) -> MeshData:
@@ -47,11 +58,12 @@ class MeshCache:
             self.loaded[spec] = load_mesh(spec)
         return self._used(self.loaded, spec)
 
-    def prepare(self, spec: str, normals: str, crease_angle: float) -> tuple[PreparedMesh, Layout]:
+    def prepare(self, spec: str, normals: str,
+                crease_angle: float) -> tuple[PreparedMesh, MeshLayouts]:
         key = (spec, normals, float(crease_angle))
         if key not in self.prepared:
             mesh = prepare_mesh(self.load(spec), normals=normals, crease_angle=crease_angle)
-            self.prepared[key] = (mesh, build_layout(mesh))
+            self.prepared[key] = (mesh, MeshLayouts(mesh))
         return self._used(self.prepared, key)
 
     def _used(self, table: dict, key):
@@ -70,11 +82,11 @@ class PreparedScene:
 
     @property
     def face_count(self) -> int:
-        return sum(obj.layout.face_count for obj in self.objects)
+        return sum(len(obj.mesh.faces) for obj in self.objects)
 
-    @property
-    def vertex_count(self) -> int:
-        return sum(obj.layout.vertex_count for obj in self.objects)
+    def vertex_count(self, mode: str) -> int:
+        """Vertices `mode` draws (its layouts are built if they were not yet)."""
+        return sum(obj.layout_for(mode).vertex_count for obj in self.objects)
 
 
 def _enclosing_sphere(centers: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, float]:
@@ -91,15 +103,15 @@ def prepare_scene(scene: Scene, cache: MeshCache | None = None) -> PreparedScene
     offset = 0
     for index, spec in enumerate(scene.objects):
         try:
-            mesh, layout = cache.prepare(spec.mesh, spec.normals, spec.crease_angle)
+            mesh, layouts = cache.prepare(spec.mesh, spec.normals, spec.crease_angle)
         except ShadelabError as exc:  # name the scene file too, not only the mesh
             if scene.source is None or scene.source == spec.mesh:
                 raise
             raise ShadelabError(f"[[object]] #{index + 1} mesh: {exc}", scene.source) from None
         model = model_matrix(spec.translate, spec.rotate, spec.scale, mesh.center)
         radius = float(np.sqrt(np.max(np.sum(mesh.positions ** 2, axis=1))))
-        objects.append(PreparedObject(spec, mesh, layout, model, offset, radius))
-        offset += layout.face_count
+        objects.append(PreparedObject(spec, mesh, layouts, model, offset, radius))
+        offset += len(mesh.faces)
     centers = np.array([obj.model[:3, 3] for obj in objects])
     radii = np.array([obj.radius * np.max(np.abs(obj.spec.scale)) for obj in objects])
     center, radius = _enclosing_sphere(centers, radii)

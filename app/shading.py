@@ -17,15 +17,19 @@ class Mode:
     shader: str  # shaders/<shader>.vert and .frag
     evaluated_at: str  # where the illumination equation is evaluated
     summary: str
+    # what the mode reads per face, which picks its buffers (app/layout/per_mode.py):
+    # "always", "fallback" (only where interpolated vertex normals vanish) or "never"
+    face_slot: str = "never"
 
 
 MODES: dict[str, Mode] = {m.name: m for m in (
     Mode("flat", "Flat", ("1", "F"), "flat", "centroid",
-         "one intensity per triangle: the equation at its centroid with the face normal"),
+         "one intensity per triangle: the equation at its centroid with the face normal",
+         face_slot="always"),
     Mode("gouraud", "Gouraud", ("2", "G"), "gouraud", "vertex",
          "intensity interpolation: the equation at each vertex, colour interpolated"),
     Mode("phong", "Phong", ("3", "P"), "phong", "fragment",
-         "normal-vector interpolation: the equation at every pixel"),
+         "normal-vector interpolation: the equation at every pixel", face_slot="fallback"),
 )}
 
 MODE_NAMES = tuple(MODES)

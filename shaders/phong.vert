@@ -5,10 +5,14 @@
 
 out vec3 v_position_view;
 out vec3 v_normal_view;        // unit at the vertices; renormalised per fragment
+#if FACE_SLOT
 flat out vec3 v_face_normal_view;  // the fallback where the interpolated normal vanishes
+#endif
 
 void main() {
     v_position_view = transform_position();
     v_normal_view = normalize_or(u_normal_matrix * in_normal, vec3(0.0));
+#if FACE_SLOT
     v_face_normal_view = normalize_or(u_normal_matrix * in_face_normal, vec3(0.0));
+#endif
 }

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.layout import build_layout
+from app.layout.per_mode import MeshLayouts
 from app.meshes import MeshData, PreparedMesh
 from app.prepared import PreparedObject, PreparedScene
 from app.scene import Camera, Light, Material, RenderSettings, Scene, SceneObject
@@ -41,12 +41,12 @@ def array_scene(objects, *, lights, camera: Camera, size=(64, 64), ambient=(0.0,
                            translate=tuple(transform.get("translate", (0, 0, 0))),
                            rotate=tuple(transform.get("rotate", (0, 0, 0))),
                            scale=tuple(transform.get("scale", (1, 1, 1))))
-        layout = build_layout(mesh)
         model = model_matrix(spec.translate, spec.rotate, spec.scale, mesh.center)
         radius = float(np.sqrt((mesh.positions ** 2).sum(axis=1).max()))
-        prepared_objects.append(PreparedObject(spec, mesh, layout, model, offset, radius))
+        prepared_objects.append(PreparedObject(spec, mesh, MeshLayouts(mesh), model, offset,
+                                               radius))
         specs.append(spec)
-        offset += layout.face_count
+        offset += len(mesh.faces)
     scene = Scene(camera=camera, objects=tuple(specs), lights=tuple(lights), ambient=ambient,
                   render=RenderSettings(size=size, background=background, mode=mode,
                                         two_sided=two_sided, specular=specular))

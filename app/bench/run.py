@@ -79,7 +79,6 @@ class Runner:
         for value in surface.values:
             prepared = prepare_scene(surface.scene(value, self.largest), self.cache)
             analytic = surface_for(prepared.objects[0])
-            geometry = geometry_cost(prepared)
             normal_error = normal_error_degrees(prepared.objects[0], analytic)
             for size in self.plan.sizes:
                 uniforms = frame_uniforms(prepared, size=size)
@@ -91,14 +90,15 @@ class Runner:
                     error, frames[mode] = self.evaluate(prepared, uniforms, mode, truths[key])
                     records.append({"surface": surface.name, "mesh": surface.spec(value),
                                     "parameter": {surface.parameter: value},
-                                    **geometry, "normal_source": prepared.objects[0].mesh
-                                    .normal_source, "vertex_normal_error_deg": normal_error,
+                                    **geometry_cost(prepared, mode),
+                                    "normal_source": prepared.objects[0].mesh.normal_source,
+                                    "vertex_normal_error_deg": normal_error,
                                     "size": list(size), "mode": mode, "error": error})
                     self.step(f"{surface.name} {surface.parameter}={value} {_size_key(size)} "
                               f"{mode}")
                 blocks.append([Draw((value, key, mode), prepared, uniforms, mode)
                                for mode in MODE_NAMES])
-                self._keep(surface, value, size, truths[key], frames, geometry["faces"])
+                self._keep(surface, value, size, truths[key], frames, prepared.face_count)
         times = self.time(*blocks)
         for record in records:
             (value,) = record["parameter"].values()
@@ -130,7 +130,7 @@ class Runner:
                 images[variant] = self.engine.draw(prepared, drawn, mode,
                                                    general=general).read()["color"]
                 records.append({"mode": mode, "variant": variant, "mesh": sphere.spec(
-                    self.plan.program_level), **geometry_cost(prepared),
+                    self.plan.program_level), **geometry_cost(prepared, mode),
                     "size": list(uniforms.size), "time_ms": times[mode, variant]})
                 self.step(f"program {variant} {mode}")
             difference = float(np.abs(images["general"] - images["specialised"]).max())
@@ -157,7 +157,8 @@ class Runner:
                 draws.append(Draw((alpha, form), prepared, uniforms, "phong"))
                 records.append({"shininess": alpha, "form": form, "mode": "phong",
                                 "mesh": sphere.spec(self.plan.specular_level),
-                                **geometry_cost(prepared), "size": list(uniforms.size),
+                                **geometry_cost(prepared, "phong"),
+                                "size": list(uniforms.size),
                                 "error": error})
                 self.step(f"specular {form} alpha={alpha:g}")
             difference = float(np.abs(images["naive"] - images["stable"]).max())
@@ -184,7 +185,7 @@ class Runner:
                 error, _ = self.evaluate(case.coarse, uniforms, mode, truth)
                 records.append({"mesh": case.name, "truth": case.truth_kind,
                                 "truth_faces": case.fine.face_count,
-                                **geometry_cost(case.coarse), "size": list(self.largest),
+                                **geometry_cost(case.coarse, mode), "size": list(self.largest),
                                 "mode": mode, "time_ms": times[mode], "error": error})
                 self.step(f"mesh {case.name} {mode}")
         return records

@@ -13,7 +13,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from app.layout import Layout
 from app.scene import MAX_LIGHTS
 from app.uniforms import FrameUniforms
 
@@ -104,14 +103,15 @@ def _summary(measure, wall, source) -> dict:
             "source": source, "repeats": int(measure.size)}
 
 
-def buffer_bytes(layout: Layout) -> int:
+def buffer_bytes(layout) -> int:
     """Vertex buffer (interleaved float32 attributes) plus index buffer (uint32)."""
-    vertex = sum(a.size * 4 for a in (layout.position, layout.normal, layout.face_normal,
-                                      layout.face_centroid))
-    return int(vertex + layout.indices.size * 4)
+    components = sum(n for _, n, _ in layout.attributes)
+    return int(layout.vertex_count * components * 4 + layout.indices.size * 4)
 
 
-def geometry_cost(prepared) -> dict:
-    """Faces, layout vertices and GPU buffer bytes of a prepared scene."""
-    return {"faces": prepared.face_count, "vertices": prepared.vertex_count,
-            "buffer_bytes": sum(buffer_bytes(obj.layout) for obj in prepared.objects)}
+def geometry_cost(prepared, mode: str) -> dict:
+    """Faces, vertices drawn and GPU buffer bytes of a prepared scene in `mode` (each mode
+    draws its own layout: app/layout/per_mode.py)."""
+    return {"faces": prepared.face_count, "vertices": prepared.vertex_count(mode),
+            "buffer_bytes": sum(buffer_bytes(obj.layout_for(mode))
+                                for obj in prepared.objects)}

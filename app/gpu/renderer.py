@@ -1,9 +1,12 @@
 """The render core: draws a prepared scene into a framebuffer it is given. No window code.
 
-The viewer passes its window's framebuffer, capture an offscreen one. All three modes share
-the same vertex and index buffers (the provoking-vertex layout), so a mode switch is a
-program switch. GL state that moderngl records but does not apply (the depth function) and
-state that is write-only (the provoking vertex) is set explicitly on every draw.
+The viewer passes its window's framebuffer, capture an offscreen one. Each mode draws the
+buffers its Mode entry asks for (app/layout/per_mode.py): flat the provoking-vertex layout,
+Gouraud the mesh's shared vertices, Phong the shared vertices unless its face-normal fallback
+can be needed. Buffers are uploaded on a mode's first draw and kept while the scene uses the
+mesh, so a later switch back is a program switch. GL state that moderngl records but does not
+apply (the depth function) and state that is write-only (the provoking vertex) is set
+explicitly on every draw.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import moderngl
 import numpy as np
 
 from app.gpu.shaders import ProgramCache
-from app.layout import ATTRIBUTES, PROVOKING, VERTEX_FORMAT, Layout
+from app.layout import PROVOKING
 from app.prepared import PreparedScene
 from app.scene import MAX_LIGHTS
 from app.shading import MODES
@@ -62,24 +65,30 @@ class Renderer:
         self.ctx = ctx
         self.programs = ProgramCache(ctx)
         self._buffers: dict[int, _MeshBuffers] = {}  # id(layout) -> buffers
-        self._layouts: dict[int, Layout] = {}  # keeps ids stable while buffers live
+        self._layouts: dict[int, object] = {}  # keeps ids stable while buffers live
         self._vaos: dict[tuple[int, int], moderngl.VertexArray] = {}
         self.prepared: PreparedScene | None = None
 
     # ---------------------------------------------------------------- resources
     def set_scene(self, prepared: PreparedScene) -> None:
-        """Upload the scene's meshes; buffers no longer used are released."""
-        wanted = {id(obj.layout): obj.layout for obj in prepared.objects}
-        for key in [k for k in self._buffers if k not in wanted]:
+        """Use this scene; buffers of layouts it no longer has are released. Buffers are
+        uploaded when a mode first draws them."""
+        live = {id(layout) for obj in prepared.objects for layout in obj.layouts.built()}
+        for key in [k for k in self._buffers if k not in live]:
             self._release_mesh(key)
-        for key, layout in wanted.items():
-            if key not in self._buffers:
-                self._buffers[key] = _MeshBuffers(
-                    self.ctx.buffer(layout.interleaved().tobytes()),
-                    self.ctx.buffer(np.ascontiguousarray(layout.indices, np.uint32).tobytes()),
-                    layout.face_count)
-                self._layouts[key] = layout
         self.prepared = prepared
+
+    def _buffers_for(self, layout) -> int:
+        key = id(layout)
+        if key not in self._buffers:
+            # np.ascontiguousarray gives the buffer protocol moderngl reads directly: no
+            # tobytes() copy of a layout that can be hundreds of megabytes
+            self._buffers[key] = _MeshBuffers(
+                self.ctx.buffer(layout.interleaved()),
+                self.ctx.buffer(np.ascontiguousarray(layout.indices, np.uint32)),
+                layout.face_count)
+            self._layouts[key] = layout
+        return key
 
     def _release_mesh(self, key: int) -> None:
         for vao_key in [k for k in self._vaos if k[1] == key]:
@@ -93,16 +102,16 @@ class Renderer:
         self.programs.release()
         self.prepared = None
 
-    def _vao(self, program: moderngl.Program, layout_key: int) -> moderngl.VertexArray:
+    def _vao(self, program: moderngl.Program, layout) -> moderngl.VertexArray:
+        layout_key = self._buffers_for(layout)
         key = (program.glo, layout_key)
         vao = self._vaos.get(key)
         if vao is None:
             buffers = self._buffers[layout_key]
-            names = [name for name, _ in ATTRIBUTES]
             # Attributes a program does not use are skipped ('3x4' = 12 padding bytes).
-            fmt = " ".join(part if name in program else f"{part[0]}x4"
-                           for part, name in zip(VERTEX_FORMAT.split(), names, strict=True))
-            used = [name for name in names if name in program]
+            fmt = " ".join(f"{n}f" if name in program else f"{n}x4"
+                           for name, n, _ in layout.attributes)
+            used = [name for name, _, _ in layout.attributes if name in program]
             vao = self.ctx.vertex_array(program, [(buffers.vbo, fmt, *used)], buffers.ibo,
                                         index_element_size=4)
             self._vaos[key] = vao
@@ -110,8 +119,10 @@ class Renderer:
 
     # ---------------------------------------------------------------- drawing
     def program_for(self, mode: str, uniforms: FrameUniforms, general: bool = False,
-                    face_ids: bool = False):
-        defines = {**uniforms.specialisation.defines(), "FACE_IDS": int(face_ids)}
+                    face_ids: bool = False, face_slot: bool = True):
+        """face_slot: whether the buffers drawn have the face slot (FACE_SLOT in phong.*)."""
+        defines = {**uniforms.specialisation.defines(), "FACE_IDS": int(face_ids),
+                   "FACE_SLOT": int(face_slot)}
         if general:  # the benchmark baseline: maximum-size arrays, counts at run time
             defines.update(GENERAL=1, NUM_POINT_LIGHTS=MAX_LIGHTS, NUM_DIR_LIGHTS=MAX_LIGHTS)
         shader = MODES[mode].shader
@@ -138,12 +149,16 @@ class Renderer:
             ctx.enable(moderngl.CULL_FACE)
         ctx.depth_func = "<"  # moderngl records '<=' but never tells GL: set it ourselves
         ctx.provoking_vertex = PROVOKING_CONVENTION  # write-only in moderngl: always set
-        program = self.program_for(mode, uniforms, general, writes_face_ids(fbo))
-        self._write(program, uniforms.values)
+        face_ids, current = writes_face_ids(fbo), None
         for obj, obj_uniforms in zip(self.prepared.objects, uniforms.objects, strict=True):
+            layout = obj.layout_for(mode)
+            program = self.program_for(mode, uniforms, general, face_ids, layout.has_face_slot)
+            if program is not current:  # objects may draw different layouts
+                self._write(program, uniforms.values)
+                current = program
             self._write(program, obj_uniforms.values)
             ctx.front_face = "cw" if obj_uniforms.mirrored else "ccw"
-            self._vao(program, id(obj.layout)).render(moderngl.TRIANGLES)
+            self._vao(program, layout).render(moderngl.TRIANGLES)
         ctx.front_face = "ccw"
         ctx.disable(moderngl.CULL_FACE)
 
@@ -172,7 +187,8 @@ class Renderer:
         try:
             for obj, obj_uniforms in zip(self.prepared.objects, uniforms.objects, strict=True):
                 self._write(program, obj_uniforms.values)
-                self._vao(program, id(obj.layout)).render(moderngl.TRIANGLES)
+                # positions are all it reads: the shared layout (built if it was not yet)
+                self._vao(program, obj.layouts.shared).render(moderngl.TRIANGLES)
         finally:
             ctx.wireframe = False
             ctx.polygon_offset = (0.0, 0.0)

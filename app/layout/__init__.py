@@ -1,8 +1,10 @@
-"""Provoking-vertex layout: one vertex buffer and one index buffer serving all three modes.
+"""Provoking-vertex layout: the vertex and index buffers of the modes that read a face slot.
 
 Each triangle's index triple is rotated so that its provoking vertex is a vertex that no
 other triangle uses as provoking; that vertex's face slot carries the triangle's face normal
-and centroid. Flat mode reads the face slot through a `flat` output; smooth modes ignore it.
+and centroid. Flat mode reads the face slot through a `flat` output. Modes that need no face
+slot draw the prepared mesh's own vertices instead (app/layout/shared.py); which mode draws
+which is the Mode table's `face_slot` (app/layout/per_mode.py, docs/buffers.md).
 """
 
 from __future__ import annotations
@@ -21,14 +23,28 @@ from app.meshes import PreparedMesh
 PROVOKING = "last"
 PROVOKING_CORNER = 2
 
-# Interleaved vertex format: name, components (float32 each).
+# The vertex format, the one place it is defined: GLSL name, float32 components, and whether
+# it belongs to each vertex ("vertex": every layout has it) or to the face slot ("face": only
+# the provoking layout has it). A layout's field is the name without "in_".
 ATTRIBUTES = (
-    ("in_position", 3),
-    ("in_normal", 3),
-    ("in_face_normal", 3),
-    ("in_face_centroid", 3),
+    ("in_position", 3, "vertex"),
+    ("in_normal", 3, "vertex"),
+    ("in_face_normal", 3, "face"),
+    ("in_face_centroid", 3, "face"),
 )
-VERTEX_FORMAT = " ".join(f"{n}f" for _, n in ATTRIBUTES)  # moderngl buffer format
+VERTEX_ATTRIBUTES = tuple(a for a in ATTRIBUTES if a[2] == "vertex")
+
+
+def vertex_format(attributes) -> str:
+    """moderngl's buffer format for interleaved float32 attributes ("3f 3f ...")."""
+    return " ".join(f"{n}f" for _, n, _ in attributes)
+
+
+def interleave(layout, attributes) -> np.ndarray:
+    """(N, components) float32: the layout's attribute arrays side by side, in order."""
+    return np.ascontiguousarray(
+        np.hstack([getattr(layout, name.removeprefix("in_")) for name, _, _ in attributes]),
+        dtype=np.float32)
 
 
 @dataclass(frozen=True)
@@ -40,6 +56,9 @@ class Layout:
     indices: np.ndarray  # (F, 3) uint32, rows rotated so row[PROVOKING_CORNER] is provoking
     source_vertex: np.ndarray  # (N,) int64, the prepared-mesh vertex each one copies
 
+    attributes = ATTRIBUTES  # what the buffer holds, in order
+    has_face_slot = True
+
     @property
     def vertex_count(self) -> int:
         return len(self.position)
@@ -50,9 +69,7 @@ class Layout:
 
     def interleaved(self) -> np.ndarray:
         """(N, 12) float32 in ATTRIBUTES order, ready for one VBO."""
-        return np.ascontiguousarray(
-            np.hstack([self.position, self.normal, self.face_normal, self.face_centroid]),
-            dtype=np.float32)
+        return interleave(self, self.attributes)
 
 
 FRAME_BLOCK = 32768  # faces per block of face-slot work: its temporaries stay in cache

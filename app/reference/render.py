@@ -58,9 +58,12 @@ def _gouraud_varyings(layout, mv, nm, lighting, two_sided):
 
 def _phong_varyings(layout, mv, nm, lighting, two_sided):
     zero = np.zeros(3)
-    return ({"v_position_view": _affine(mv, layout.position),
-             "v_normal_view": normalize_or(layout.normal.astype(F64) @ nm.T, zero)},
-            {"v_face_normal_view": normalize_or(layout.face_normal.astype(F64) @ nm.T, zero)})
+    smooth = {"v_position_view": _affine(mv, layout.position),
+              "v_normal_view": normalize_or(layout.normal.astype(F64) @ nm.T, zero)}
+    if not layout.has_face_slot:  # phong.vert with FACE_SLOT 0: no flat output
+        return smooth, {}
+    return smooth, {"v_face_normal_view": normalize_or(layout.face_normal.astype(F64) @ nm.T,
+                                                       zero)}
 
 
 def _colour_from_vertex(frags, front, lighting, two_sided):
@@ -73,8 +76,10 @@ def _colour_from_vertex(frags, front, lighting, two_sided):
 
 
 def _colour_per_fragment(frags, front, lighting, two_sided):
-    """phong.frag: renormalise, fall back to the (unit) face normal, flip for back faces."""
-    normal = normalize_or(frags.smooth["v_normal_view"], frags.flat["v_face_normal_view"])
+    """phong.frag: renormalise, fall back to the (unit) face normal (+z without the face slot),
+    flip for back faces."""
+    normal = normalize_or(frags.smooth["v_normal_view"],
+                          frags.flat.get("v_face_normal_view", Z_AXIS))
     if two_sided:
         normal = np.where(front[:, None], normal, -normal)
     return lighting.shaded_output(frags.smooth["v_position_view"], normal)
@@ -118,10 +123,11 @@ class ReferenceEngine:
             lighting = Lighting(uniforms.values, values, spec)
             mv = values["u_model_view"].astype(F64)
             nm = values["u_normal_matrix"].astype(F64)
-            smooth, flat = varyings_for(obj.layout, mv, nm, lighting, two_sided)
-            clip = clip_positions(obj.layout, values, uniforms.values)
+            layout = obj.layout_for(mode)  # the buffers the GPU draws for this mode
+            smooth, flat = varyings_for(layout, mv, nm, lighting, two_sided)
+            clip = clip_positions(layout, values, uniforms.values)
             lap("vertex")
-            frags = target.draw(clip, obj.layout.indices, smooth=smooth, flat=flat,
+            frags = target.draw(clip, layout.indices, smooth=smooth, flat=flat,
                                 face_offset=int(values["u_face_offset"]))
             lap("raster")
             front = frags.front_facing ^ obj_uniforms.mirrored  # glFrontFace(GL_CW) if mirrored

@@ -144,9 +144,9 @@ class ViewerCore:
         if effect & (Effect.SCENE | Effect.MESH):
             self.restage()
         if effect & Effect.MESH:
+            drawn = self.prepared.vertex_count(self.state.mode)
             self.say(f"crease angle {listed(self.state.crease_angles, '°')}, normals "
-                     f"{listed(self.state.normals)}: {self.prepared.vertex_count:,} layout "
-                     "vertices")
+                     f"{listed(self.state.normals)}: {drawn:,} vertices drawn")
         if effect & Effect.RESET_CAMERA:
             self.orbit.reset()
         if effect & Effect.RELOAD:

@@ -43,7 +43,8 @@ def hud_lines(core) -> list[str]:
         mode_line,
         " | ".join(shown),
         frame_time_line(core.timer.median_ms, core.timer.source, renderer),
-        f"{prepared.face_count:,} triangles | {prepared.vertex_count:,} vertices (layout) | "
+        f"{prepared.face_count:,} triangles | "
+        f"{prepared.vertex_count(state.mode):,} vertices drawn | "
         f"crease {listed(state.crease_angles, '°')} | normals {listed(state.normals)} | "
         f"shininess {alpha}",
         "H: help   F1: panel   S: screenshot   Esc: quit",

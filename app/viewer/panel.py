@@ -135,7 +135,7 @@ class Panel:
         if not imgui.is_item_active():
             self.crease_angle = None  # follows [, ] and the object choice
         imgui.text_unformatted(f"{core.prepared.face_count:,} triangles, "
-                               f"{core.prepared.vertex_count:,} layout vertices")
+                               f"{core.prepared.vertex_count(core.state.mode):,} vertices drawn")
 
     def _actions(self, core) -> None:
         imgui.separator()

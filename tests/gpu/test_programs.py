@@ -158,14 +158,27 @@ def test_phong_catches_a_highlight_inside_a_large_triangle_that_gouraud_misses(g
     assert 10 < row < SIZE[1] - 10 and 10 < col < SIZE[0] - 10, "the peak is inside"
 
 
-def test_changing_only_the_mode_changes_no_coverage_and_no_depth(gl_engine):
+def test_changing_only_the_mode_changes_no_coverage_and_depth_only_by_rounding(gl_engine):
+    """Modes may draw different buffers (docs/buffers.md): the same triangles in the same
+    order, but the provoking layout rotates their corners. Coverage does not depend on the
+    corner order (the same directed edges), so face ids agree everywhere; llvmpipe builds the
+    depth plane from the first corner, so window depth agrees within its interpolation error
+    (DEPTH_TOL, the policy for GPU against reference), and exactly between modes that draw
+    the same buffers."""
+    from tests.hard_cases.both import DEPTH_TOL
+
     prepared = sphere_scene()
     uniforms = frame_uniforms(prepared)
-    frames = [gl_engine.render(prepared, uniforms, mode) for mode in MODE_NAMES]
-    for frame in frames[1:]:
-        np.testing.assert_array_equal(frame.face, frames[0].face)
-        np.testing.assert_array_equal(frame.depth, frames[0].depth)
-    assert len({f.color.tobytes() for f in frames}) == 3  # ... but the shading differs
+    frames = {mode: gl_engine.render(prepared, uniforms, mode) for mode in MODE_NAMES}
+    first = frames[MODE_NAMES[0]]
+    for mode, frame in frames.items():
+        np.testing.assert_array_equal(frame.face, first.face)
+        assert np.abs(frame.depth - first.depth).max() <= DEPTH_TOL, mode
+        same_buffers = [other for other in MODE_NAMES if prepared.objects[0].layout_for(other)
+                        is prepared.objects[0].layout_for(mode)]
+        for other in same_buffers:
+            np.testing.assert_array_equal(frames[other].depth, frame.depth)
+    assert len({f.color.tobytes() for f in frames.values()}) == 3  # ... but shading differs
 
 
 @pytest.mark.parametrize("mode", MODE_NAMES)

@@ -142,7 +142,7 @@ def render_prepared_mesh(prepared_mesh) -> None:
     from app.frame import assert_finite
     from app.gpu.engine import GLEngine
     from app.gpu.offscreen import shared_context
-    from app.layout import build_layout
+    from app.layout.per_mode import MeshLayouts
     from app.prepared import PreparedObject, PreparedScene
     from app.reference.render import ReferenceEngine
     from app.scene import fitted_scene
@@ -153,7 +153,7 @@ def render_prepared_mesh(prepared_mesh) -> None:
     scene = fitted_scene("arrays", prepared_mesh.center, radius)
     scene = replace(scene, render=replace(scene.render, size=(16, 16)))
     model = model_matrix((0, 0, 0), (0, 0, 0), (1, 1, 1), prepared_mesh.center)
-    obj = PreparedObject(scene.objects[0], prepared_mesh, build_layout(prepared_mesh), model, 0,
+    obj = PreparedObject(scene.objects[0], prepared_mesh, MeshLayouts(prepared_mesh), model, 0,
                          radius)
     prepared = PreparedScene(scene, (obj,), prepared_mesh.center, radius)
     uniforms = frame_uniforms(prepared)

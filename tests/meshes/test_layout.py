@@ -12,7 +12,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from app.errors import ShadelabError
-from app.layout import ATTRIBUTES, PROVOKING_CORNER, VERTEX_FORMAT, build_layout
+from app.layout import ATTRIBUTES, PROVOKING_CORNER, build_layout, vertex_format
 from app.meshes import MeshData, PreparedMesh
 
 TARGET_RATIO = 1.05  # issue 2: layout vertices <= 1.05 * max(V, F) on closed meshes
@@ -205,12 +205,12 @@ def test_interleaved_follows_attributes():
     shape = trimesh.creation.icosphere(subdivisions=1)
     layout = build_layout(make_prepared(shape.vertices, shape.faces))
     packed = layout.interleaved()
-    widths = [width for _, width in ATTRIBUTES]
-    assert [name for name, _ in ATTRIBUTES] == [
+    widths = [width for _, width, _ in ATTRIBUTES]
+    assert [name for name, _, _ in ATTRIBUTES] == [
         "in_position", "in_normal", "in_face_normal", "in_face_centroid"]
     assert packed.dtype == np.float32 and packed.flags.c_contiguous
     assert packed.shape == (layout.vertex_count, sum(widths))
-    assert VERTEX_FORMAT == " ".join(f"{w}f" for w in widths)
+    assert vertex_format(ATTRIBUTES) == " ".join(f"{w}f" for w in widths)
     columns = np.split(packed, np.cumsum(widths)[:-1], axis=1)
     for column, array in zip(columns, (layout.position, layout.normal, layout.face_normal,
                                        layout.face_centroid), strict=True):

@@ -185,14 +185,19 @@ def test_crease_angle_re_prepares_live_and_reports_the_vertex_count(egl_ctx, tmp
     try:
         viewer.open(CUBE)  # fitted scene: crease 30°, so every cube edge is a crease
         viewer.resize(SIZE)
-        creased = viewer.prepared.vertex_count
-        old_layout = viewer.prepared.objects[0].layout
-        viewer.handle(viewer.state.set_crease_angle(180.0))  # never split: smooth "cube"
-        assert viewer.prepared.vertex_count < creased
-        assert f"{viewer.prepared.vertex_count:,} layout vertices" in viewer.message.text
-        assert list(viewer.renderer._buffers) == [id(viewer.prepared.objects[0].layout)]
-        assert viewer.prepared.objects[0].layout is not old_layout
+        mode = viewer.state.mode
         assert viewer.frame(0.0)
+        creased = viewer.prepared.vertex_count(mode)
+        old_layout = viewer.prepared.objects[0].layout_for(mode)
+        viewer.handle(viewer.state.set_crease_angle(180.0))  # never split: smooth "cube"
+        assert viewer.prepared.vertex_count(mode) < creased
+        assert f"{viewer.prepared.vertex_count(mode):,} vertices drawn" in viewer.message.text
+        assert viewer.prepared.objects[0].layout_for(mode) is not old_layout
+        assert viewer.frame(0.0)
+        # the old mesh's buffers are gone; only the new mesh's drawn layouts are uploaded
+        live = {id(layout) for layout in viewer.prepared.objects[0].layouts.built()}
+        assert set(viewer.renderer._buffers) == live
+        assert id(viewer.prepared.objects[0].layout_for(mode)) in live
     finally:
         viewer.release()
 
@@ -237,7 +242,7 @@ def test_hud_says_mode_timing_source_triangles_and_vertices(core):
     lines = "\n".join(hud_lines(core))
     assert "Flat" in lines
     assert f"{core.prepared.face_count:,} triangles" in lines
-    assert f"{core.prepared.vertex_count:,} vertices" in lines
+    assert f"{core.prepared.vertex_count('flat'):,} vertices drawn" in lines
     assert core.timer.source in lines
     assert core.timer.source == "wall clock"  # llvmpipe's GPU timers read ~27x low
     assert core.timer.median_ms > 0
@@ -294,7 +299,11 @@ def test_switches_and_reloads_grow_neither_gl_objects_nor_host_memory(core):
         tracemalloc.stop()
     # A reload that leaked its mesh would add `one_load` bytes per cycle; allow a tenth of that.
     assert growth < cycles * one_load / 10, (growth, one_load)
-    assert len(core.renderer._buffers) == len(core.prepared.objects)
-    assert len(core.renderer._vaos) <= len(core.prepared.objects) * programs
+    # at most two buffer sets per object (the provoking and the shared layout), only the
+    # current meshes'
+    live = {id(layout) for obj in core.prepared.objects for layout in obj.layouts.built()}
+    assert set(core.renderer._buffers) == live
+    assert len(live) <= 2 * len(core.prepared.objects)
+    assert len(core.renderer._vaos) <= len(live) * programs
     assert len(core.renderer.programs) == programs  # a bounded set of variants
     assert all(type(b.mglo).__name__ == "InvalidObject" for b in old_buffers)  # released

@@ -1,0 +1,75 @@
+"""The shared-vertex layout: the prepared mesh's own vertices and triangles, no face slot.
+
+Modes that read nothing per face (Gouraud always; Phong where no face-normal fallback can be
+needed) draw V vertices, not the provoking layout's max(V, F): on a closed mesh F is about 2V,
+and llvmpipe shades vertices on one thread. The triangles keep the prepared order and corner
+order, so gl_PrimitiveID is the prepared triangle index in both layouts (docs/buffers.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.layout import VERTEX_ATTRIBUTES, interleave
+from app.meshes import PreparedMesh
+
+# An interpolated normal is safe from vanishing where some direction u has u·n >= this for
+# the unit vertex normals n of its triangle (relative to |u|): every weighted sum of them then
+# has length >= this, which float32 interpolation (errors ~1e-6) cannot bring near the
+# shaders' 1e-15 cut (UNDEFINED_LENGTH2 = 1e-30, squared). The normal matrix keeps u·n > 0
+# (u' = M u), scaling the margin by at most the transform's condition number.
+NORMAL_MARGIN = 1e-3
+BLOCK = 1 << 16  # triangles per block of the check: its temporaries stay small
+
+
+@dataclass(frozen=True)
+class SharedLayout:
+    position: np.ndarray  # (V, 3) float32, model space (recentred)
+    normal: np.ndarray  # (V, 3) float32, smooth unit normal
+    indices: np.ndarray  # (F, 3) uint32, the prepared triangles as they are
+
+    attributes = VERTEX_ATTRIBUTES
+    has_face_slot = False
+
+    @property
+    def vertex_count(self) -> int:
+        return len(self.position)
+
+    @property
+    def face_count(self) -> int:
+        return len(self.indices)
+
+    def interleaved(self) -> np.ndarray:
+        """(V, k) float32 in VERTEX_ATTRIBUTES order, ready for one VBO."""
+        return interleave(self, self.attributes)
+
+
+def build_shared_layout(mesh: PreparedMesh) -> SharedLayout:
+    if len(mesh.positions) + len(mesh.faces) > np.iinfo(np.int32).max:
+        from app.errors import ShadelabError
+
+        raise ShadelabError(f"too large for 32-bit indices: {len(mesh.positions)} vertices, "
+                            f"{len(mesh.faces)} faces", mesh.source.name)
+    return SharedLayout(position=mesh.positions.astype(np.float32),
+                        normal=mesh.normals.astype(np.float32),
+                        indices=mesh.faces.astype(np.uint32))
+
+
+def normals_never_vanish(mesh: PreparedMesh) -> bool:
+    """True when no triangle's interpolated vertex normal can come near zero: for each
+    triangle, the sum s of its three unit vertex normals has s·n > NORMAL_MARGIN·|s| with each
+    of them. Then a mode needs no face-normal fallback (Phong's, where normals cancel)."""
+    normals = mesh.normals
+    columns = [np.ascontiguousarray(normals[:, axis]) for axis in range(3)]
+    for start in range(0, len(mesh.faces), BLOCK):
+        corners = [np.ascontiguousarray(mesh.faces[start:start + BLOCK, k]) for k in range(3)]
+        n = [[np.take(column, corner) for column in columns] for corner in corners]  # n[k][axis]
+        s = [n[0][axis] + n[1][axis] + n[2][axis] for axis in range(3)]
+        length = np.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
+        for k in range(3):
+            dot = n[k][0] * s[0] + n[k][1] * s[1] + n[k][2] * s[2]
+            if not (dot > NORMAL_MARGIN * length).all():  # strict: s = 0 is not safe
+                return False
+    return True
