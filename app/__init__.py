@@ -6,12 +6,11 @@ The public Python API (documented in the README) is re-exported lazily so that
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
 _API = {
+    "__version__": "app.version",
     "load": "app.api",
     "render": "app.api",
-    "load_scene": "app.scene",
+    "load_scene": "app.scene_file",
     "ShadelabError": "app.errors",
     "MODES": "app.shading",
 }

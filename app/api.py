@@ -8,61 +8,35 @@
     frame.face    # (512, 512) int32 prepared-triangle index, -1 = background
     frame.color8  # (512, 512, 3) uint8, the 8-bit image as GL produced it
 
-A module-level mesh cache and engines (one EGL context) live here, in the front end, so that
-repeated calls are cheap; the core modules keep no state.
+A module-level mesh cache lives here, in the front end, so that repeated calls are cheap
+(the engines are created once per process by app/engines.py); the core modules keep no state.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from app.errors import ShadelabError
+from app.engines import engine
 from app.frame import Frame
+from app.loading import load as load_path
 from app.prepared import MeshCache, PreparedScene, prepare_scene
-from app.resources import default_scene_path
-from app.scene import Scene, fitted_scene, load_scene, resolve_mesh_spec
-from app.shading import MODE_NAMES
-from app.uniforms import frame_uniforms
+from app.rendering import render_frame
+from app.scene import Scene
+
+__all__ = ["engine", "load", "prepare", "render"]
 
 _MESHES = MeshCache(limit=8)
-_ENGINES: dict[str, object] = {}
-
-SCENE_SUFFIXES = (".toml",)
 
 
 def load(path: str | Path | None = None, cache: MeshCache | None = None) -> Scene:
     """A scene file, a mesh file (a default scene is fitted around it) or ``builtin:NAME``;
     None loads the bundled default scene. `cache` (default: this module's) holds the mesh
-    loaded to fit the scene; the viewer passes its own so that it can drop it again."""
-    if path is None:
-        return load_scene(default_scene_path())
-    text = str(path)
-    if Path(text).suffix.lower() in SCENE_SUFFIXES:
-        return load_scene(text)
-    spec = resolve_mesh_spec(text, Path.cwd())
-    if not spec.startswith("builtin:"):
-        spec = str(Path(spec).resolve())
-    mesh, _ = (cache or _MESHES).prepare(spec, "file", 30.0)
-    radius = float((mesh.positions ** 2).sum(axis=1).max() ** 0.5)
-    return fitted_scene(spec, mesh.center, radius, source=text)
+    loaded to fit the scene."""
+    return load_path(path, cache or _MESHES)
 
 
 def prepare(scene: Scene) -> PreparedScene:
     return prepare_scene(scene, _MESHES)
-
-
-def engine(name: str = "gl"):
-    """The GL engine (EGL, headless) or the NumPy reference engine, created once."""
-    if name not in _ENGINES:
-        if name == "gl":
-            from app.gpu.engine import GLEngine
-            _ENGINES[name] = GLEngine()
-        elif name == "numpy":
-            from app.reference.render import ReferenceEngine
-            _ENGINES[name] = ReferenceEngine()
-        else:
-            raise ShadelabError(f"unknown engine {name!r}; use gl or numpy")
-    return _ENGINES[name]
 
 
 def render(scene: Scene | PreparedScene, mode: str | None = None, size=None, *,
@@ -72,11 +46,5 @@ def render(scene: Scene | PreparedScene, mode: str | None = None, size=None, *,
 
     analysis=False (GL only) renders just the 8-bit image, the cheaper path PNG output uses."""
     prepared = scene if isinstance(scene, PreparedScene) else prepare(scene)
-    mode = mode or prepared.scene.render.mode
-    if mode not in MODE_NAMES:
-        raise ShadelabError(f"unknown mode {mode!r}; use one of {', '.join(MODE_NAMES)}")
-    uniforms = frame_uniforms(prepared, camera, size)
-    eng = engine(engine_name)
-    if engine_name == "gl":
-        return eng.render(prepared, uniforms, mode, samples=samples, analysis=analysis)
-    return eng.render(prepared, uniforms, mode)
+    return render_frame(prepared, mode, size, engine_name=engine_name, samples=samples,
+                        camera=camera, analysis=analysis)

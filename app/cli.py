@@ -12,6 +12,7 @@ import os
 import sys
 
 from app.errors import ShadelabError
+from app.limits import MAX_IMAGE_SIDE
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
@@ -31,13 +32,24 @@ class _Parser(argparse.ArgumentParser):
         return f"{parts[-1]} " if len(parts) > 1 else ""
 
 
+class _Version(argparse.Action):
+    """--version: the package metadata is read only when asked for."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from app.version import __version__
+
+        print(f"shadelab {__version__}")
+        parser.exit()
+
+
 def parse_size(text: str) -> tuple[int, int]:
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, got {text!r}") from None
-    if not (0 < w <= 8192 and 0 < h <= 8192):
-        raise argparse.ArgumentTypeError(f"size must be 1..8192 on each side, got {text!r}")
+    if not (0 < w <= MAX_IMAGE_SIDE and 0 < h <= MAX_IMAGE_SIDE):
+        raise argparse.ArgumentTypeError(f"size must be 1..{MAX_IMAGE_SIDE} on each side, got "
+                                         f"{text!r}")
     return w, h
 
 
@@ -59,14 +71,14 @@ def _path_arg(p):
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="shadelab", description=(
         "Show, measure and verify flat, Gouraud and Phong shading."))
-    parser.add_argument("--version", action="version", version="shadelab 0.1.0")
+    parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
     p = sub.add_parser("demo", help="the viewer on the default scene (or a triptych if headless)")
     p.add_argument("-o", "--output", default="shadelab-demo.png",
                    help="where the headless triptych goes (default: %(default)s)")
-    p.set_defaults(handler="app.demo:demo_main")
+    p.set_defaults(handler="app.viewer.demo:demo_main")
 
     p = sub.add_parser("view", help="interactive viewer")
     _path_arg(p)
@@ -102,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a small sweep (under two minutes)")
     p.add_argument("--out", default="bench-out", help="report folder (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print results.json to stdout too")
-    p.set_defaults(handler="app.bench:bench_main")
+    p.set_defaults(handler="app.bench.main:bench_main")
 
     p = sub.add_parser("info", help="mesh statistics and layout efficiency")
     p.add_argument("path", help="mesh file, builtin:NAME or scene .toml")

@@ -1,16 +1,7 @@
 """GPU against the NumPy reference: agreement statistics, verdicts, heat maps; ``shadelab compare``.
 
-What compare tolerates (docs/reference.md says why):
-- face ids: llvmpipe's rules are reproduced exactly, but x/y/near clipping re-snaps new
-  vertices, exactly equal depths (duplicate triangles) are broken by rounding, and another
-  driver may snap and break ties its own way: at most FACE_MISMATCH_SHARE of the covered
-  pixels (and FACE_MISMATCH_MIN pixels) may differ;
-- colour (float32 targets), per pixel: app/tolerance.py's colour_tolerance, derived from the
-  arithmetic;
-- 8-bit, over pixels whose face ids agree: no channel more than MAX_LSB apart; every unequal
-  channel explained by a rounding boundary within the colour tolerance of the reference
-  value; and at least EQUAL8_SHARE of the channels equal (a share: below 1 / (1 -
-  EQUAL8_SHARE) channels it would allow none, so up to EQUAL8_MIN unequal channels pass).
+What compare tolerates, and why, is app/tolerance.py (every constant a verdict uses) and
+docs/reference.md#tolerances.
 """
 
 from __future__ import annotations
@@ -22,14 +13,18 @@ from pathlib import Path
 
 import numpy as np
 
+from app import tolerance
 from app.frame import Frame
-from app.tolerance import colour_tolerance, material_images, rounding_explains
-
-FACE_MISMATCH_SHARE = 1e-3
-FACE_MISMATCH_MIN = 16
-EQUAL8_SHARE = 0.9999
-EQUAL8_MIN = 5
-MAX_LSB = 1
+from app.tolerance import (
+    EQUAL8_MIN,
+    EQUAL8_SHARE,
+    FACE_MISMATCH_MIN,
+    FACE_MISMATCH_SHARE,
+    MAX_LSB,
+    colour_tolerance,
+    material_images,
+    rounding_explains,
+)
 
 
 @dataclass
@@ -135,8 +130,6 @@ def _table(results: list[Agreement]) -> str:
 
 def tolerances() -> dict[str, float]:
     """The constants every verdict uses (in --json output, so a report names them)."""
-    from app import tolerance
-
     return {"face_mismatch_share": FACE_MISMATCH_SHARE, "face_mismatch_min": FACE_MISMATCH_MIN,
             "equal8_share": EQUAL8_SHARE, "equal8_min": EQUAL8_MIN, "max_lsb": MAX_LSB,
             "eval_abs": tolerance.EVAL_ABS, "attribute_abs": tolerance.ATTRIBUTE_ABS,
@@ -161,19 +154,22 @@ def _output_folder(path) -> Path | None:
 
 
 def compare_main(args) -> int:
-    from app import api
+    from app.engines import engine
     from app.frame import assert_finite
     from app.io import write_png
+    from app.loading import load
+    from app.prepared import MeshCache, prepare_scene
     from app.shading import MODE_NAMES
     from app.uniforms import frame_uniforms
 
-    scene = api.load(args.path)
+    cache = MeshCache()
+    scene = load(args.path, cache)
     if args.size is not None:
         scene = replace(scene, render=replace(scene.render, size=tuple(args.size)))
     out = _output_folder(args.out)
-    prepared = api.prepare(scene)
+    prepared = prepare_scene(scene, cache)
     uniforms = frame_uniforms(prepared)
-    gl_engine, ref_engine = api.engine("gl"), api.engine("numpy")
+    gl_engine, ref_engine = engine("gl"), engine("numpy")
     modes = list(MODE_NAMES) if args.mode == "all" else [args.mode]
     results = []
     for mode in modes:

@@ -12,8 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from app.layout import build_layout
-from app.meshes import load_mesh, prepare_mesh
-from app.scene import load_scene
+from app.meshes import load_mesh, with_normals
+from app.scene import SceneObject
+from app.scene_file import load_scene
 
 
 def info_main(args) -> int:
@@ -36,11 +37,12 @@ def info_report(path: str) -> dict:
     return {"source": path, "kind": "mesh", "objects": [mesh_statistics(path)]}
 
 
-def mesh_statistics(spec: str, normals: str = "file", crease_angle: float = 30.0) -> dict:
+def mesh_statistics(spec: str, normals: str = SceneObject.normals,
+                    crease_angle: float = SceneObject.crease_angle) -> dict:
     loaded = load_mesh(spec)
-    prepared = prepare_mesh(loaded, normals=normals, crease_angle=crease_angle)
-    layout = build_layout(prepared)
-    vertices, faces = len(prepared.positions), len(prepared.faces)
+    mesh = with_normals(loaded, normals=normals, crease_angle=crease_angle)
+    layout = build_layout(mesh)
+    vertices, faces = len(mesh.positions), len(mesh.faces)
     positions = loaded.positions
     low, high = positions.min(axis=0), positions.max(axis=0)
     return {
@@ -50,10 +52,10 @@ def mesh_statistics(spec: str, normals: str = "file", crease_angle: float = 30.0
         "dropped_faces": loaded.dropped_faces,
         "faces": faces,
         "normals_requested": normals,
-        "normal_source": prepared.normal_source,
+        "normal_source": mesh.normal_source,
         "crease_angle": float(crease_angle),
-        "welded_vertices": prepared.welded_vertices,
-        "crease_splits": prepared.crease_splits,
+        "welded_vertices": mesh.welded_vertices,
+        "crease_splits": mesh.crease_splits,
         "vertices": vertices,
         "layout_vertices": layout.vertex_count,
         "layout_minimum": max(vertices, faces),
@@ -62,9 +64,9 @@ def mesh_statistics(spec: str, normals: str = "file", crease_angle: float = 30.0
         "bounds_min": _floats(low),
         "bounds_max": _floats(high),
         "size": _floats(high - low),
-        "center": _floats(prepared.center),
-        "watertight": prepared.watertight,
-        "warnings": list(prepared.warnings),
+        "center": _floats(mesh.center),
+        "watertight": mesh.watertight,
+        "warnings": list(mesh.warnings),
     }
 
 

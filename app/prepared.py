@@ -1,6 +1,8 @@
-"""A Scene turned into render-ready objects: prepared meshes, layouts, model matrices, bounds.
+"""Preparing a Scene: its objects made render-ready (meshes with normals, layouts, model
+matrices, bounds) as a PreparedScene.
 
-Both back ends (GPU and reference) and every front end (capture, viewer, bench) start here.
+"Prepare" means this and only this in shadelab: both back ends (GPU and reference) and every
+front end (capture, viewer, bench) start from a PreparedScene.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import numpy as np
 
 from app.errors import ShadelabError
 from app.layout import Layout, build_layout
-from app.meshes import MeshData, PreparedMesh, load_mesh, prepare_mesh
+from app.meshes import MeshData, MeshWithNormals, load_mesh, with_normals
 from app.scene import Scene, SceneObject
 from app.transforms import model_matrix
 
@@ -19,7 +21,7 @@ from app.transforms import model_matrix
 @dataclass(frozen=True)
 class PreparedObject:
     spec: SceneObject
-    mesh: PreparedMesh
+    mesh: MeshWithNormals
     layout: Layout
     model: np.ndarray  # (4, 4) float64: world from recentred model coordinates
     face_offset: int  # face id of this object's first triangle
@@ -39,7 +41,7 @@ class MeshCache:
     first, so a long-lived process rendering many meshes does not grow without bound."""
 
     loaded: dict[str, MeshData] = field(default_factory=dict)
-    prepared: dict[tuple, tuple[PreparedMesh, Layout]] = field(default_factory=dict)
+    laid_out: dict[tuple, tuple[MeshWithNormals, Layout]] = field(default_factory=dict)
     limit: int | None = None
 
     def load(self, spec: str) -> MeshData:
@@ -47,12 +49,14 @@ class MeshCache:
             self.loaded[spec] = load_mesh(spec)
         return self._used(self.loaded, spec)
 
-    def prepare(self, spec: str, normals: str, crease_angle: float) -> tuple[PreparedMesh, Layout]:
+    def mesh_and_layout(self, spec: str, normals: str, crease_angle: float
+                        ) -> tuple[MeshWithNormals, Layout]:
+        """The mesh with its normals and its layout, for one object's mesh settings."""
         key = (spec, normals, float(crease_angle))
-        if key not in self.prepared:
-            mesh = prepare_mesh(self.load(spec), normals=normals, crease_angle=crease_angle)
-            self.prepared[key] = (mesh, build_layout(mesh))
-        return self._used(self.prepared, key)
+        if key not in self.laid_out:
+            mesh = with_normals(self.load(spec), normals=normals, crease_angle=crease_angle)
+            self.laid_out[key] = (mesh, build_layout(mesh))
+        return self._used(self.laid_out, key)
 
     def _used(self, table: dict, key):
         table[key] = table.pop(key)  # most recently used last
@@ -91,7 +95,7 @@ def prepare_scene(scene: Scene, cache: MeshCache | None = None) -> PreparedScene
     offset = 0
     for index, spec in enumerate(scene.objects):
         try:
-            mesh, layout = cache.prepare(spec.mesh, spec.normals, spec.crease_angle)
+            mesh, layout = cache.mesh_and_layout(spec.mesh, spec.normals, spec.crease_angle)
         except ShadelabError as exc:  # name the scene file too, not only the mesh
             if scene.source is None or scene.source == spec.mesh:
                 raise

@@ -39,6 +39,7 @@ TERM_VIEWS = {
 }
 
 SPECULAR_FORM_IDS = {"stable": 1, "naive": 2}
+SPECULAR_FORMS = tuple(SPECULAR_FORM_IDS)
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""Per-pixel colour tolerances for the GPU against the reference, derived from the arithmetic.
+"""Every tolerance the GPU is held to against the reference, each derived from the arithmetic.
 
 The reference evaluates everything in float64 from the float32 inputs the GPU receives, so
 its own error (~1e-12) is negligible and a tolerance bounds the GPU's float32 error alone.
@@ -9,12 +9,13 @@ D = max_c Σ_m kd·i_md and S = max_c Σ_m ks·i_ms (the object's diffuse and sp
   output): ~40 roundings of values <= max(1, |I|) and inversesqrt's 2 ulp, bounded by
   EVAL_ABS·(1 + |I|) = 64·2^-24·(1 + |I|); plus the specular form's own relative error on
   the specular part (<= |I|): stable <= STABLE_REL up to α = 20000, naive ≈ NAIVE_REL_PER_ALPHA·α
-  (gl-conformance.md §2.3: measured 9e-5 and 8e-7·α; the constants are those rounded up);
+  (docs/llvmpipe.md#specular-power: measured 9e-5 and 8e-7·α; the constants are those
+  rounded up);
 * Gouraud and Phong: the interpolation of float32 varyings, ATTRIBUTE_ABS·(1 + |I|), where
   ATTRIBUTE_ABS = 2e-4 bounds llvmpipe's plane-equation error for attributes of magnitude
-  <= 1 (derived in tests/reference/test_raster_vs_gl.py; it holds while gradient x distance
-  from the framebuffer origin stays below ~100, i.e. for smooth shading inputs up to
-  ~1000x1000; slivers have no bound); |I| stands in for the interpolated values' magnitude;
+  <= 1 (docs/llvmpipe.md#attribute-interpolation; it holds while gradient x distance from the
+  framebuffer origin stays below ~100, i.e. for smooth shading inputs up to ~1000x1000;
+  slivers have no bound); |I| stands in for the interpolated values' magnitude;
 * Phong also: the equation sees directions formed from interpolated inputs. Each component
   of the normal errs by <= ATTRIBUTE_ABS; renormalising from a length >= 1/2 (vertex normals
   of a triangle within 120° of each other) gives a direction error δN <= 2A; V and L come
@@ -34,9 +35,32 @@ import numpy as np
 from app.frame import to_unorm8
 from app.shading import MODES
 
+# compare's verdicts (app/compare.py; docs/reference.md#tolerances says why):
+# face ids may differ on at most FACE_MISMATCH_SHARE of the covered pixels (and always on
+# FACE_MISMATCH_MIN): llvmpipe's rules are reproduced exactly, but x/y/near clipping re-snaps
+# new vertices, exactly equal depths (duplicate triangles) are broken by rounding, and another
+# driver may snap and break ties its own way.
+FACE_MISMATCH_SHARE = 1e-3
+FACE_MISMATCH_MIN = 16
+# 8-bit, over pixels whose face ids agree: no channel more than MAX_LSB apart; every unequal
+# channel explained by a rounding boundary within the colour tolerance of the reference value;
+# and at least EQUAL8_SHARE of the channels equal (a share: below 1 / (1 - EQUAL8_SHARE)
+# channels it would allow none, so up to EQUAL8_MIN unequal channels always pass).
+EQUAL8_SHARE = 0.9999
+EQUAL8_MIN = 5
+MAX_LSB = 1
+
+# The rasteriser's own arithmetic (docs/llvmpipe.md#attribute-interpolation derives them):
+ATTRIBUTE_ABS = 2e-4  # an interpolated attribute |a| <= 1: ATTRIBUTE_ABS + ATTRIBUTE_REL·|a|
+ATTRIBUTE_REL = 1e-5
+INV_W_REL = 1e-4  # gl_FragCoord.w, relative
+DEPTH_ABS = 2e-5  # window depth; depth decisions closer than DEPTH_TIE are ties
+DEPTH_TIE = 2 * DEPTH_ABS
+CLIPPED_EDGE_MISMATCHES = 5  # face ids per scene within 1 px of a clipped edge (re-snapped)
+
+# The per-pixel colour tolerance (float32 targets), derived above.
 EPS32 = 2.0 ** -24  # float32 unit roundoff
 EVAL_ABS = 64 * EPS32
-ATTRIBUTE_ABS = 2e-4
 STABLE_REL = 1e-4
 NAIVE_REL_PER_ALPHA = 1.2e-6
 PHONG_DIFFUSE_DIRECTION = 3 * ATTRIBUTE_ABS  # δN + δL

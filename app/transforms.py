@@ -11,7 +11,6 @@ import math
 import numpy as np
 from pyrr import matrix44
 
-DEPTH_BITS = 24  # moderngl depth attachments are always GL_DEPTH_COMPONENT24
 MIN_NEAR_RATIO = 1e-4  # near >= far * this when the eye is inside the scene's bounds
 
 
@@ -77,8 +76,3 @@ def fit_near_far(eye, center, radius: float) -> tuple[float, float]:
     near = (distance - radius) * 0.99
     return max(near, far * MIN_NEAR_RATIO), far
 
-
-def quantize_depth(z):
-    """Window z as a GL_DEPTH_COMPONENT24 buffer stores it."""
-    scale = float((1 << DEPTH_BITS) - 1)
-    return np.rint(np.clip(np.asarray(z, np.float64), 0.0, 1.0) * scale) / scale

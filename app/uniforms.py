@@ -12,9 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.camera_checks import check_camera
 from app.errors import ShadelabError
 from app.prepared import PreparedScene
-from app.scene import Camera, check_camera
+from app.scene import Camera
 from app.shading import Specialisation, specialise
 from app.transforms import fit_near_far, look_at, normal_matrix, perspective
 

@@ -1,4 +1,4 @@
-"""Per-frame cost of shadelab's programs against a bare-moderngl baseline (issue 3 targets).
+"""Per-frame cost of shadelab's programs against a bare-moderngl baseline, and its targets.
 
     python benchmarks/bench_gpu.py [--size 1024] [--repeats 9] [--subdivisions 3 5 7]
 

@@ -5,7 +5,7 @@
 Per mesh: V, F, layout vertex count, its ratio to max(V, F), the triangle-soup count 3F,
 whether the count is optimal (scipy's Hopcroft-Karp maximum matching as the oracle), the
 first call's time and the median of the warm repeats. Then, side by side on the 1.3M-face
-icosphere: trimesh's vertex_normals against the layout and against prepare_mesh + layout, for
+icosphere: trimesh's vertex_normals against the layout and against with_normals + layout, for
 the issue's "within 2x of vertex_normals" target.
 """
 
@@ -26,7 +26,7 @@ from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from app.errors import ShadelabError
 from app.layout import build_layout
-from app.meshes import MeshData, PreparedMesh
+from app.meshes import MeshData, MeshWithNormals
 
 SHARED_MESHES = Path(__file__).resolve().parents[2] / "shared" / "meshes"
 REAL_MESHES = ["bunny.off", "bunny.ply", "spot_triangulated.obj"]
@@ -45,13 +45,13 @@ def timed(run, repeats: int) -> tuple[float, float, object]:
     return first, statistics.median(times), result
 
 
-def arrays_prepared(shape: trimesh.Trimesh, name: str) -> PreparedMesh:
-    """A PreparedMesh from a trimesh (merged vertices, trimesh's vertex normals)."""
+def arrays_prepared(shape: trimesh.Trimesh, name: str) -> MeshWithNormals:
+    """A MeshWithNormals from a trimesh (merged vertices, trimesh's vertex normals)."""
     positions = np.asarray(shape.vertices, dtype=np.float64)
     faces = np.asarray(shape.faces, dtype=np.int64)
     normals = np.asarray(shape.vertex_normals, dtype=np.float64)
     source = MeshData(positions, faces, None, name, len(positions), len(faces), 0)
-    return PreparedMesh(positions, normals, faces, np.zeros(3), "area", len(positions), 0,
+    return MeshWithNormals(positions, normals, faces, np.zeros(3), "area", len(positions), 0,
                         bool(shape.is_watertight), source)
 
 
@@ -71,7 +71,7 @@ def welded_meshes():
                                    "torus")
     for name in real_mesh_names():
         shape = trimesh.load(SHARED_MESHES / name, force="mesh")
-        shape.merge_vertices(merge_tex=True, merge_norm=True)  # weld seams, as prepare_mesh does
+        shape.merge_vertices(merge_tex=True, merge_norm=True)  # weld seams, as with_normals does
         yield name, arrays_prepared(shape, name)
 
 
@@ -83,7 +83,7 @@ def app_meshes():
     specs += [str(SHARED_MESHES / name) for name in real_mesh_names()]
     for spec in specs:
         try:
-            mesh = meshes.prepare_mesh(meshes.load_mesh(spec))
+            mesh = meshes.with_normals(meshes.load_mesh(spec))
         except ShadelabError as exc:
             print(f"({spec}: {exc})")
             continue
@@ -129,11 +129,11 @@ def against_vertex_normals(repeats: int) -> None:
     from app import meshes
 
     loaded = meshes.mesh_from_arrays(vertices, faces, name="icosphere 8")
-    _, prepare_s, prepared = timed(lambda: meshes.prepare_mesh(loaded), repeats)
+    _, prepare_s, prepared = timed(lambda: meshes.with_normals(loaded), repeats)
     _, layout_app_s, _ = timed(lambda: build_layout(prepared), repeats)
     total = prepare_s + layout_app_s
-    print(f"  prepare_mesh              {prepare_s * 1e3:8.1f} ms")
-    print(f"  prepare_mesh + layout     {total * 1e3:8.1f} ms   "
+    print(f"  with_normals              {prepare_s * 1e3:8.1f} ms")
+    print(f"  with_normals + layout     {total * 1e3:8.1f} ms   "
           f"({total / normals_s:.2f}x vertex_normals; target <= 2x)")
 
 
@@ -146,7 +146,7 @@ def main() -> int:
           f"Python {platform.python_version()}, NumPy {np.__version__}, "
           f"trimesh {trimesh.__version__}")
     layout_table("welded by trimesh, no crease splits:", welded_meshes(), args.repeats)
-    layout_table("through app.meshes (prepare_mesh defaults):", app_meshes(), args.repeats)
+    layout_table("through app.meshes (with_normals defaults):", app_meshes(), args.repeats)
     against_vertex_normals(args.repeats)
     return 0
 

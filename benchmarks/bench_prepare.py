@@ -1,8 +1,8 @@
-"""prepare_mesh (+ build_layout) against trimesh's vertex_normals, side by side, on icospheres.
+"""with_normals (+ build_layout) against trimesh's vertex_normals, side by side, on icospheres.
 
     python benchmarks/bench_prepare.py [--subdivisions 8] [--repeats 7]
 
-Issue 2's target: preparing the 1.3M-face icosphere (weld, normals, creases and the layout)
+The target: preparing the 1.3M-face icosphere (weld, normals, creases and the layout)
 takes at most 2x the time a fresh `trimesh.Trimesh(v, f, process=False).vertex_normals` takes.
 Each contender is warmed up once, then the repeats interleave them (so machine load hits all
 alike) and the medians are compared. mesh_from_arrays (the validation every load ends in) is
@@ -22,19 +22,12 @@ import numpy as np
 import trimesh
 
 from app.layout import build_layout
-from app.meshes import mesh_from_arrays, prepare_mesh
+from app.machine import cpu_name, usable_cores
+from app.meshes import mesh_from_arrays, with_normals
 
 
 def machine_description() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as cpuinfo:
-            cpu = next(line.split(":", 1)[1].strip() for line in cpuinfo
-                       if line.startswith("model name"))
-    except (OSError, StopIteration):
-        pass
-    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "?"
-    return (f"machine: {cpu}; {os.cpu_count()} cores, {usable} usable; Python "
+    return (f"machine: {cpu_name()}; {os.cpu_count()} cores, {usable_cores()} usable; Python "
             f"{platform.python_version()}, NumPy {np.__version__}, trimesh {trimesh.__version__}")
 
 
@@ -54,14 +47,14 @@ def main() -> int:
     shape = trimesh.creation.icosphere(subdivisions=args.subdivisions)
     vertices, faces = np.array(shape.vertices), np.array(shape.faces)
     loaded = mesh_from_arrays(vertices, faces, name=f"icosphere {args.subdivisions}")
-    prepared = prepare_mesh(loaded)
+    smoothed = with_normals(loaded)
 
     contenders = {
         "trimesh vertex_normals": lambda: trimesh.Trimesh(vertices, faces,
                                                           process=False).vertex_normals,
         "mesh_from_arrays": lambda: mesh_from_arrays(vertices, faces),
-        "prepare_mesh": lambda: prepare_mesh(loaded),
-        "build_layout": lambda: build_layout(prepared),
+        "with_normals": lambda: with_normals(loaded),
+        "build_layout": lambda: build_layout(smoothed),
     }
     times = {name: [] for name in contenders}
     for run in contenders.values():  # warm-up
@@ -72,15 +65,15 @@ def main() -> int:
     median = {name: statistics.median(values) for name, values in times.items()}
 
     print(f"icosphere {args.subdivisions}: {len(faces)} faces, {len(vertices)} vertices; "
-          f"prepared: {len(prepared.positions)} vertices, {prepared.crease_splits} crease "
+          f"smoothed: {len(smoothed.positions)} vertices, {smoothed.crease_splits} crease "
           f"splits; median of {args.repeats} after one warm-up")
     for name, value in median.items():
         spread = f"{min(times[name]) * 1e3:7.1f} .. {max(times[name]) * 1e3:7.1f}"
         print(f"  {name:24} {value * 1e3:8.1f} ms   (range {spread} ms)")
     base = median["trimesh vertex_normals"]
-    total = median["prepare_mesh"] + median["build_layout"]
-    print(f"  prepare_mesh / vertex_normals            {median['prepare_mesh'] / base:5.2f}x")
-    print(f"  (prepare_mesh + build_layout) / vertex_normals "
+    total = median["with_normals"] + median["build_layout"]
+    print(f"  with_normals / vertex_normals            {median['with_normals'] / base:5.2f}x")
+    print(f"  (with_normals + build_layout) / vertex_normals "
           f"{total / base:5.2f}x   (target <= 2x)")
     return 0
 

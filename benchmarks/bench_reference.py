@@ -2,11 +2,11 @@
 
     python benchmarks/bench_reference.py [--repeats N] [--quick]
 
-Targets (issue 6, on a 2-core machine without a GPU): the bunny from ../shared/meshes (16k
+Targets (on a 2-core machine without a GPU): the bunny from ../shared/meshes (16k
 faces) at 256x256 in <= 2 s per mode, a 330k-face icosphere (builtin:icosphere?subdivisions=7)
 at 512x512 in <= 20 s. Then how the time grows with faces (icospheres 3..7 at 256x256) and
 with pixels (icosphere 5 at 128..1024 square), as a power-law exponent between the extremes.
-Each case is a fitted scene (app.api.load: the camera frames the mesh, two lights), prepared
+Each case is a fitted scene (app/fitted_scene.py: the camera frames the mesh, two lights), prepared
 once (mesh preparation is not timed). Per case: faces, covered pixels, the median of N warm
 runs and its split into the vertex stage (gl_Position, flat/Gouraud lighting), raster (clip,
 cover, depth, interpolate) and the fragment stage (Phong lighting).

@@ -1,4 +1,4 @@
-"""Viewer frame time at 1280x720, per mode and in the comparison view (issue 5 targets).
+"""Viewer frame time at 1280x720, per mode and in the comparison view, against its target.
 
     python benchmarks/bench_viewer.py [--size 1280x720] [--repeats 30] [--meshes SPEC ...]
 

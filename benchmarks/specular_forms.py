@@ -45,7 +45,7 @@ from app.scene import Camera, Material  # noqa: E402
 from app.shading import Specialisation  # noqa: E402
 from app.uniforms import frame_uniforms  # noqa: E402
 from tests.hard_cases.glsl_probe import LightingProbe  # noqa: E402
-from tests.helpers import array_scene, directional, prepared_mesh  # noqa: E402
+from tests.helpers import array_scene, directional, mesh_with_normals  # noqa: E402
 
 ALPHAS = (1, 2, 4, 8, 16, 32, 64, 128, 256, 512, 1024, 2048, 4096, 8192, 16384, 20000)
 FORMS = ("stable", "naive")
@@ -111,7 +111,7 @@ def lobe_scene(alpha: float, form: str, size: int):
     mirror = np.array([-math.sin(phi), 0.0, math.cos(phi)])
     half = 50.0
     corners = np.array([[-half, -half, 0], [half, -half, 0], [half, half, 0], [-half, half, 0]])
-    mesh = prepared_mesh(corners, [[0, 1, 2], [0, 2, 3]], np.tile([0.0, 0.0, 1.0], (4, 1)))
+    mesh = mesh_with_normals(corners, [[0, 1, 2], [0, 2, 3]], np.tile([0.0, 0.0, 1.0], (4, 1)))
     fov = min(120.0, 2 * math.degrees(math.atan(3 * math.sqrt(2 / alpha))))
     camera = Camera(eye=tuple(3 * mirror), target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0),
                     fov_y=fov)
@@ -184,7 +184,7 @@ def write_table(rows: list[dict], path: Path, machine: str, command: str, size: 
 
 Made by `{command}` on {machine}.
 
-The specular term (R·V)^α in float32 two ways (DESIGN §1, gl-conformance.md §2.3): **naive**
+The specular term (R·V)^α in float32 two ways ([the forms](model.md#specular-forms)): **naive**
 `pow(min(R·V, 1), α)`, and **stable** d = |R − V|²/2 (= 1 − R·V without cancellation),
 `exp(α·log1p(−d))` with a short series for d < 1/16. Relative error |GPU − reference| /
 reference, over the samples where the reference lobe is at least {THRESHOLD:g} of its peak
@@ -205,8 +205,9 @@ ks·i_s (at α = 20000: {samples[0]} probe samples, {samples[1]} pixels).
 ![max relative error against α, log-log](specular-forms.png)
 
 What it shows: the naive form's error grows in proportion to α (≈{_slope(rows):.1e}·α here;
-gl-conformance.md measured 8e-7·α): `pow` sees R·V rounded to float32, whose spacing near 1 is
-6e-8, and raises that error to the power α. The stable form computes 1 − R·V from R − V, which
+[llvmpipe.md](llvmpipe.md#specular-power) records 8e-7·α): `pow` sees R·V rounded
+to float32, whose spacing near 1 is 6e-8, and raises that error to the power α. The stable
+form computes 1 − R·V from R − V, which
 has no cancellation, so its error stays near float32 precision times α·d (≤ ~10 over the
 lobe). It stays within 1e-4 up to α = 20000 on exact inputs
 (tests/hard_cases/test_specular_forms.py asserts this). Through the pipeline at 30°, the

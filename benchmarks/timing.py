@@ -9,6 +9,8 @@ import time
 
 import numpy as np
 
+from app.machine import cpu_name, usable_cores
+
 
 def median_time(run, repeats: int, warmup: int = 1) -> float:
     """Median wall time of `repeats` calls after `warmup` untimed ones (JIT, first touch)."""
@@ -22,17 +24,7 @@ def median_time(run, repeats: int, warmup: int = 1) -> float:
     return statistics.median(times)
 
 
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo") as cpuinfo:
-            return next(line.split(":", 1)[1].strip() for line in cpuinfo
-                        if line.startswith("model name"))
-    except (OSError, StopIteration):
-        return platform.processor() or platform.machine()
-
-
 def machine_line() -> str:
-    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else "?"
-    return (f"machine: {cpu_name()}; {os.cpu_count()} cores, {usable} usable; "
+    return (f"machine: {cpu_name()}; {os.cpu_count()} cores, {usable_cores()} usable; "
             f"LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', '(default)')}; Python "
             f"{platform.python_version()}, NumPy {np.__version__}")

@@ -1,4 +1,4 @@
-// The illumination equation, once (DESIGN §1). Included by every program; mirrored line
+// The illumination equation, once (docs/model.md). Included by every program; mirrored line
 // for line by app/reference/shade.py (same function and variable names).
 //
 //   I = ka·ia + Σ_m [ kd·i_md·(L·N)        if L·N > 0

@@ -1,4 +1,4 @@
-// Vertex inputs and transforms shared by every program (the layout of app/layout.py).
+// Vertex inputs and transforms shared by every program (the layout of app/layout/build.py).
 in vec3 in_position;           // model space, recentred
 in vec3 in_normal;             // smooth unit normal, model space
 in vec3 in_face_normal;        // face slot: valid at the triangle's provoking vertex

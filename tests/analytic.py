@@ -1,4 +1,4 @@
-"""An independent float64 statement of the model (DESIGN §1), written from the text, not from
+"""An independent float64 statement of the model (docs/model.md), written from the text, not from
 the GLSL, plus exact per-pixel ray/triangle geometry for flat, Gouraud and Phong checks."""
 
 from __future__ import annotations

@@ -6,8 +6,7 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-SHARED_MESHES = REPO.parent / "shared" / "meshes"
+from tests.paths import SHARED_MESHES
 
 
 @pytest.fixture(scope="session")

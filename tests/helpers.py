@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from app.layout import build_layout
-from app.meshes import MeshData, PreparedMesh
+from app.meshes import MeshData, MeshWithNormals
 from app.prepared import PreparedObject, PreparedScene
 from app.scene import Camera, Light, Material, RenderSettings, Scene, SceneObject
 from app.transforms import model_matrix
 
 
-def prepared_mesh(positions, faces, normals=None, name="arrays") -> PreparedMesh:
-    """A PreparedMesh as given (no welding, no recentring); normals default to the
+def mesh_with_normals(positions, faces, normals=None, name="arrays") -> MeshWithNormals:
+    """A MeshWithNormals as given (no welding, no recentring); normals default to the
     normalised sum of incident face normals."""
     positions = np.asarray(positions, np.float64)
     faces = np.asarray(faces, np.int64).reshape(-1, 3)
@@ -24,14 +24,14 @@ def prepared_mesh(positions, faces, normals=None, name="arrays") -> PreparedMesh
     normals = np.asarray(normals, np.float64)
     normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
     source = MeshData(positions, faces, normals, name, len(positions), len(faces), 0)
-    return PreparedMesh(positions, normals, faces, np.zeros(3), "given", len(positions), 0,
+    return MeshWithNormals(positions, normals, faces, np.zeros(3), "given", len(positions), 0,
                         False, source)
 
 
 def array_scene(objects, *, lights, camera: Camera, size=(64, 64), ambient=(0.0, 0.0, 0.0),
                 two_sided=False, specular="stable", background=(0.0, 0.0, 0.0),
                 mode="phong") -> PreparedScene:
-    """objects: list of (PreparedMesh, Material) or (PreparedMesh, Material, dict of
+    """objects: list of (MeshWithNormals, Material) or (MeshWithNormals, Material, dict of
     translate/rotate/scale)."""
     prepared_objects, specs, offset = [], [], 0
     for entry in objects:

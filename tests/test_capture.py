@@ -1,4 +1,4 @@
-"""`shadelab render`: outputs, metadata, the triptych, atomic writes and bad input (issue 3)."""
+"""`shadelab render`: outputs, metadata, the triptych, atomic writes and bad input."""
 
 from __future__ import annotations
 
@@ -9,7 +9,6 @@ import pytest
 from PIL import Image
 
 from app import api
-from app.errors import ShaderError
 from app.shading import MODE_NAMES
 from tests.cli_util import REPO, assert_clean_error, loaded_from, modules_loaded_by, run_cli
 
@@ -118,7 +117,7 @@ def test_msaa_samples_antialias_edges(tmp_path):
     (["render", "-o", "{tmp}"], ["is a directory"]),
     (["render", "-o", "{tmp}/a.png", "--size", "0x5"], ["size must be 1..8192"]),
     (["render", "-o", "{tmp}/a.png", "--size", "big"], ["expected WIDTHxHEIGHT"]),
-    (["render", "-o", "{tmp}/a.png", "--mode", "blinn"], ["invalid choice"]),
+    (["render", "-o", "{tmp}/a.png", "--mode", "sepia"], ["invalid choice"]),
     (["render", "-o", "{tmp}/a.png", "--samples", "3"], ["power of two"]),
     (["render", "-o", "{tmp}/a.png", "--engine", "numpy", "--samples", "4"], ["--samples"]),
     (["render", "builtin:knot", "-o", "{tmp}/a.png"], ["builtin:knot", "unknown builtin"]),
@@ -151,23 +150,6 @@ def test_atomic_write_leaves_nothing_when_the_writer_fails(tmp_path):
     with pytest.raises(RuntimeError):
         atomic_write(out, explode)
     assert out.read_bytes() == b"old" and sorted(tmp_path.iterdir()) == [out]
-
-
-def test_a_broken_shader_is_a_clean_error_naming_file_and_line(tmp_path, egl_ctx):
-    from app.gpu.shaders import ProgramCache
-    from app.shading import Specialisation
-
-    for source in (REPO / "shaders").iterdir():
-        (tmp_path / source.name).write_text(source.read_text())
-    lighting = (tmp_path / "lighting.glsl").read_text().splitlines()
-    line = next(i for i, text in enumerate(lighting) if "float ln = dot(L, N);" in text)
-    lighting[line] = lighting[line].replace("dot(L, N)", "dot(L, N, oops)")
-    (tmp_path / "lighting.glsl").write_text("\n".join(lighting) + "\n")
-    with pytest.raises(ShaderError) as info:
-        ProgramCache(egl_ctx, tmp_path).get("phong.vert", "phong.frag",
-                                            Specialisation(point_lights=1).defines())
-    assert f"lighting.glsl:{line + 1}" in str(info.value)
-    egl_ctx.error  # noqa: B018 - a failed compile may leave a GL error; clear it
 
 
 def test_render_path_imports_no_window_plotting_or_trimesh_for_builtins(tmp_path):

@@ -1,4 +1,4 @@
-"""``shadelab compare``: the table, --json, --out heat maps, --mode, exit statuses (issue 6).
+"""``shadelab compare``: the table, --json, --out heat maps, --mode, exit statuses.
 
 Agreement runs the real CLI in a subprocess. Failure (exit 1) is made honestly: in-process,
 the reference engine's output is perturbed after it renders, by an amount each check must see,

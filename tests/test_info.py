@@ -7,7 +7,7 @@ import json
 import pytest
 
 from tests.cli_util import assert_clean_error, loaded_from, modules_loaded_by, run_cli
-from tests.conftest import SHARED_MESHES
+from tests.paths import SHARED_MESHES
 
 
 def test_info_on_a_builtin_reports_the_preparation():

@@ -39,7 +39,7 @@ def test_the_installed_package_finds_its_resources_outside_the_checkout(wheel, t
                     str(site), str(wheel)], check=True, timeout=300)
     code = ("import app, app.resources as r\n"
             "print(app.__file__)\nprint(r.shader_dir())\nprint(r.default_scene_path())\n"
-            "from app.scene import load_scene\nload_scene(r.default_scene_path())\n")
+            "from app.scene_file import load_scene\nload_scene(r.default_scene_path())\n")
     env = {**os.environ, "PYTHONPATH": str(site)}
     result = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
                             capture_output=True, text=True, timeout=60)
@@ -47,3 +47,15 @@ def test_the_installed_package_finds_its_resources_outside_the_checkout(wheel, t
     module, shaders, scene = result.stdout.split()
     assert module.startswith(str(site)) and shaders.startswith(str(site))
     assert scene.startswith(str(site)) and scene.endswith("default.toml")
+
+
+def test_the_version_is_the_package_metadata_and_the_cli_says_it():
+    import tomllib
+
+    import app
+    from tests.cli_util import run_cli
+
+    declared = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["version"]
+    assert app.__version__ == declared
+    result = run_cli("--version")
+    assert result.returncode == 0 and result.stdout.strip() == f"shadelab {declared}"

@@ -1,4 +1,4 @@
-"""`shadelab render --engine numpy`: the same kinds of files as gl, and the same image (issue 6).
+"""`shadelab render --engine numpy`: the same kinds of files as gl, and the same image.
 
 The PNG comparison is over the whole image: background channels are equal by construction
 (both clear to the same colour), surface channels may differ by 1 LSB only where GL's float32

@@ -1,9 +1,1 @@
-"""Speed against error: `shadelab bench` (entry point bench_main; see app/bench/main.py)."""
-
-from __future__ import annotations
-
-
-def bench_main(args) -> int:
-    from app.bench.main import bench_main as run
-
-    return run(args)
+"""Speed against error: `shadelab bench` (the entry point is app/bench/main.py: bench_main)."""

@@ -21,9 +21,10 @@ from app.bench.report import render_report
 from app.bench.run import run_plan, task_count
 from app.bench.schema import validate
 from app.bench.stand_in import mesh_cases
-from app.bench.timing import is_software
 from app.errors import ShadelabError
+from app.gpu.drivers import is_software
 from app.io import atomic_write
+from app.machine import cpu_name, usable_cores
 from app.prepared import MeshCache
 
 MESHES_ENV = "SHADELAB_MESHES"  # where the shared test meshes are; default ../shared/meshes
@@ -36,19 +37,8 @@ def default_meshes_dir() -> Path | None:
     return candidate if candidate.is_dir() else None
 
 
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def machine() -> dict:
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return {"cpu": cpu_name(), "cores": int(cores or 1), "platform": platform.platform(),
+    return {"cpu": cpu_name(), "cores": usable_cores(), "platform": platform.platform(),
             "python": platform.python_version(), "numpy": np.__version__}
 
 

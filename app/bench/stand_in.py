@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from app.bench.truth import TruthImage
+from app.loading import load
 from app.meshes import mesh_from_arrays
 from app.prepared import MeshCache, PreparedScene, prepare_scene
-from app.scene import fitted_scene
 from app.uniforms import frame_uniforms
 
 
@@ -49,11 +49,9 @@ def loop_subdivided(positions, faces, levels: int):
 
 
 def mesh_case(path: Path, levels: int, cache: MeshCache) -> MeshCase:
-    spec = str(path)
-    coarse_mesh, _ = cache.prepare(spec, "file", 30.0)
-    radius = float(np.sqrt((coarse_mesh.positions ** 2).sum(axis=1).max()))
-    scene = fitted_scene(spec, coarse_mesh.center, radius, source=spec)
-    source = coarse_mesh.source
+    scene = load(path, cache)  # the scene fitted around the mesh, as `shadelab render` has it
+    spec = scene.objects[0].mesh
+    source = cache.load(spec)
     fine_spec = f"{spec}#loop{levels}"
     if fine_spec not in cache.loaded:
         vertices, faces = loop_subdivided(source.positions, source.faces, levels)

@@ -13,15 +13,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from app.gpu.drivers import is_software
 from app.layout import Layout
-from app.scene import MAX_LIGHTS
+from app.limits import MAX_LIGHTS
 from app.uniforms import FrameUniforms
-
-SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe", "swiftshader")
-
-
-def is_software(renderer: str) -> bool:
-    return any(name in renderer.lower() for name in SOFTWARE_RENDERERS)
 
 
 def general_uniforms(uniforms: FrameUniforms) -> FrameUniforms:

@@ -15,8 +15,8 @@ import numpy as np
 
 from app.gpu.shaders import ProgramCache
 from app.layout import ATTRIBUTES, PROVOKING, VERTEX_FORMAT, Layout
+from app.limits import MAX_LIGHTS
 from app.prepared import PreparedScene
-from app.scene import MAX_LIGHTS
 from app.shading import MODES
 from app.uniforms import FrameUniforms
 

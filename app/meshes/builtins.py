@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import ShadelabError
+from app.limits import MAX_SCENE_COORD
 
 PREFIX = "builtin:"
-MAX_SIZE = 1e8  # the largest radius, size or height, as scene coordinates are bounded
 MAX_FACES = 1 << 22  # ~4.2M triangles: above the largest benchmark icosphere (1.3M)
 
 
@@ -31,7 +31,7 @@ class Param:
 
 
 def _length(default: float) -> Param:
-    return Param(float, default, 0.0, MAX_SIZE)
+    return Param(float, default, 0.0, MAX_SCENE_COORD)  # radius, size, height
 
 
 def _count(default: int, low: int, high: int) -> Param:

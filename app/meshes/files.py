@@ -20,6 +20,7 @@ import numpy as np
 import trimesh
 
 from app.errors import ShadelabError
+from app.limits import MAX_MESH_FACES
 from app.meshes.bezier_patches import PatchError, read_patches
 from app.meshes.limits import SizeError, check_ply, stl_is_binary
 from app.meshes.obj_text import ObjTextError, fixed_obj_text
@@ -27,7 +28,6 @@ from app.meshes.off_reader import OffError, read_off
 from app.meshes.parts import RawMesh, RawPart, single_part
 from app.meshes.polygons import PolygonError, triangulate_faces
 
-MAX_TRIANGLES = 20_000_000  # after instancing: a small glTF can repeat a mesh many times
 ARCHIVES = {"zip", "bz2", "gz", "tgz", "tar", "xz", "7z"}
 DRACO = "KHR_draco_mesh_compression"
 # trimesh messages about appearance only: shadelab ignores materials and textures
@@ -179,9 +179,9 @@ def _scene_mesh(scene: trimesh.Scene, spec: str) -> RawMesh:
         found = ", ".join(f"{n} {kind}" for kind, n in others.items()) or "no geometry"
         raise ShadelabError(f"has no faces to draw (found {found}: points or lines only?)", spec)
     total = sum(len(geometry.faces) for _, _, geometry in instances)
-    if total > MAX_TRIANGLES:
+    if total > MAX_MESH_FACES:  # after instancing: a small glTF can repeat a mesh many times
         raise ShadelabError(f"has {total} triangles after instancing; the limit is "
-                            f"{MAX_TRIANGLES}", spec)
+                            f"{MAX_MESH_FACES}", spec)
     raw = RawMesh([_instance_part(transform, geometry, node)
                    for node, transform, geometry in instances])
     if others:

@@ -24,7 +24,7 @@ LIGHTING_KINDS = (
 @dataclass(frozen=True)
 class FileMaterial:
     """A part's material as its file states it, already mapped to the Phong model's
-    coefficients (the mapping for each format is documented in docs/materials.md)."""
+    coefficients (each format's reader documents its mapping)."""
 
     name: str
     ka: RGB

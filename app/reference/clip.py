@@ -1,6 +1,6 @@
 """Primitive assembly: frustum clipping in homogeneous space and the viewport transform.
 
-Mirrors Mesa's draw module as llvmpipe uses it (gl-conformance.md §1.1, §1.6): all six planes,
+Mirrors Mesa's draw module as llvmpipe uses it (docs/llvmpipe.md#clipping): all six planes,
 no guard band; a triangle is clipped only if a vertex is outside, against only the planes some
 vertex is outside of, in Mesa's plane order; every new vertex is interpolated from the endpoint
 nearer the plane (so an edge shared by two triangles is cut identically), in float32, and

@@ -3,8 +3,9 @@
 Vertices are snapped with round-half-even; orientation, culling and coverage come from the
 snapped positions with 64-bit edge functions; a pixel centre exactly on an edge belongs to the
 triangle for which it is a left edge or a bottom horizontal edge, in GL window coordinates
-(gl-conformance.md §1.3). Candidate pixels are each piece's bounding box, enumerated in chunks
-of a bounded size so that a screen-sized triangle costs memory in proportion to the chunk.
+(docs/llvmpipe.md#coverage-and-the-tie-rule). Candidate pixels are each piece's bounding box,
+enumerated in chunks of a bounded size so that a screen-sized triangle costs memory in
+proportion to the chunk.
 """
 
 from __future__ import annotations

@@ -12,19 +12,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.depth import DEPTH_MAX, quantize_depth
 from app.layout import PROVOKING_CORNER
 from app.reference.clip import Primitives, assemble
 from app.reference.coverage import Setup, covered_pixels, triangle_setup
-from app.transforms import DEPTH_BITS
 
-DEPTH_MAX = (1 << DEPTH_BITS) - 1  # GL_DEPTH_COMPONENT24, the only depth format moderngl has
 _NO_FRAGMENT = np.iinfo(np.int64).max
 CHUNK_FRAGMENTS = 1 << 17  # winning fragments interpolated per batch: bounded temporaries
-
-
-def quantize_depth(z_window) -> np.ndarray:
-    """Window z in [0, 1] -> int64 24-bit unorm, as the depth test sees it."""
-    return np.rint(np.clip(z_window, 0.0, 1.0) * DEPTH_MAX).astype(np.int64)
 
 
 @dataclass(frozen=True)
@@ -89,7 +83,7 @@ class RasterTarget:
 
     def _resolve(self, setup: Setup, depth_plane: np.ndarray):
         """Per pixel, the minimum (quantised depth, piece) among fragments passing `<`."""
-        stored = np.rint(self.depth.ravel() * DEPTH_MAX).astype(np.int64)  # before this draw
+        stored = quantize_depth(self.depth.ravel())  # the steps stored before this draw
         best = np.full(self.width * self.height, _NO_FRAGMENT, dtype=np.int64)
         pieces = max(len(setup.piece), 1)
         for row, x, y in covered_pixels(setup):

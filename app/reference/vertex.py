@@ -1,8 +1,9 @@
 """The vertex stage's float32 matrix products, evaluated in the order llvmpipe evaluates them.
 
 GLSL ``mat4 * vec4`` on llvmpipe is a column-sequential float32 sum without FMA
-(gl-conformance.md §1.1, fact 7): ``((c0*x + c1*y) + c2*z) + c3*w``. NumPy's ``@`` goes through
-BLAS (FMA, pairwise sums) and matches only ~61 % of components, so it is not used here.
+(docs/llvmpipe.md#vertex-stage-arithmetic): ``((c0*x + c1*y) + c2*z) + c3*w``. NumPy's ``@``
+goes through BLAS (FMA, pairwise sums) and matches only ~61 % of components, so it is not used
+here.
 """
 
 from __future__ import annotations

@@ -15,11 +15,11 @@ import time
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from app import api
-from app.capture import metadata
 from app.errors import ShadelabError
 from app.gpu.offscreen import OffscreenTarget, parking_framebuffer, renderer_string
 from app.gpu.renderer import Renderer
+from app.loading import load
+from app.png_metadata import metadata
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.scene import Camera, Scene
 from app.shading import MODE_NAMES, MODES
@@ -54,7 +54,7 @@ def load_for_view(path) -> Loaded:
     """The CPU half of opening a scene (no GL): load and prepare, or raise ShadelabError.
     A fresh cache each time, so a reload reads the files again."""
     cache = MeshCache()
-    scene = api.load(path, cache=cache)
+    scene = load(path, cache)
     return Loaded(None if path is None else str(path), prepare_scene(scene, cache), cache)
 
 
@@ -73,7 +73,7 @@ class ViewerCore:
         self.renderer_string = renderer_string(ctx)
         self.timer = FrameTimer(ctx, self.renderer_string)
         self.cull = CullPolicy()
-        self.culled = False  # whether the last frame skipped back faces (see viewer_cull)
+        self.culled = False  # whether the last frame skipped back faces (app/viewer/cull.py)
         self.cache = MeshCache()
         self.path: str | None = None
         self.state: ViewerState | None = None

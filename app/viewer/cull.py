@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.meshes import PreparedMesh
+from app.meshes import MeshWithNormals
 from app.prepared import PreparedScene
 from app.uniforms import FrameUniforms
 
 
-def closed_outward(mesh: PreparedMesh) -> bool:
+def closed_outward(mesh: MeshWithNormals) -> bool:
     """Every edge of the position-welded mesh used exactly once in each direction (closed and
     consistently wound), and a positive enclosed volume (wound outward)."""
     if not mesh.watertight:
@@ -52,7 +52,7 @@ class CullPolicy:
     """Remembers which prepared meshes are closed (computed once per mesh)."""
 
     def __init__(self):
-        self._closed: dict[int, tuple[PreparedMesh, bool]] = {}
+        self._closed: dict[int, tuple[MeshWithNormals, bool]] = {}
 
     def update(self, prepared: PreparedScene) -> None:
         closed = {}

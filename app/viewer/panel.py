@@ -11,8 +11,8 @@ from pathlib import Path
 
 from imgui_bundle import imgui
 
-from app.scene import NORMAL_SOURCES, SPECULAR_FORMS
-from app.shading import MODE_NAMES, MODES, TERM_VIEWS
+from app.scene import NORMAL_SOURCES
+from app.shading import MODE_NAMES, MODES, SPECULAR_FORMS, TERM_VIEWS
 
 PANEL_WIDTH = 340
 SHININESS_RANGE = (0.0, 2000.0)
@@ -42,6 +42,13 @@ class Panel:
             self._actions(core)
         imgui.end()
 
+    @staticmethod
+    def _toggle(core, label: str, action: str, value: bool) -> None:
+        """A checkbox for one of the state's display toggles (key-map action `action`)."""
+        changed, value = imgui.checkbox(label, value)
+        if changed:
+            core.handle(core.state.set_toggle(action, value))
+
     # ------------------------------------------------------------------ sections
     def _display(self, core) -> None:
         state = core.state
@@ -49,13 +56,13 @@ class Panel:
         changed, index = imgui.combo("method", MODE_NAMES.index(state.mode), labels)
         if changed:
             core.act(f"mode:{MODE_NAMES[index]}")
-        _, state.compare = imgui.checkbox("comparison view (C)", state.compare)
+        self._toggle(core, "comparison view (C)", "compare", state.compare)
         views = list(TERM_VIEWS)
         changed, index = imgui.combo("terms (T)", views.index(state.term_view), views)
         if changed:
-            state.term_view = views[index]
-        _, state.show_normals = imgui.checkbox("normals as colour (N)", state.show_normals)
-        _, state.wireframe = imgui.checkbox("wireframe (W)", state.wireframe)
+            core.handle(state.set_term_view(views[index]))
+        self._toggle(core, "normals as colour (N)", "normals", state.show_normals)
+        self._toggle(core, "wireframe (W)", "wireframe", state.wireframe)
         render = state.scene.render
         changed, two_sided = imgui.checkbox("two-sided (B)", render.two_sided)
         if changed:
@@ -96,8 +103,8 @@ class Panel:
         state = core.state
         if not imgui.collapsing_header("lights"):
             return
-        _, state.light_orbit = imgui.checkbox("orbit the lights (L)", state.light_orbit)
-        _, state.paused = imgui.checkbox("paused (Space)", state.paused)
+        self._toggle(core, "orbit the lights (L)", "light_orbit", state.light_orbit)
+        self._toggle(core, "paused (Space)", "pause", state.paused)
         reach = LIGHT_RANGE * max(core.prepared.radius, 1e-6)
         for i, light in enumerate(state.scene.lights):
             imgui.push_id(i)

@@ -14,17 +14,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from app.limits import MAX_SHININESS
 from app.prepared import MeshCache, PreparedScene, prepare_scene
-from app.scene import (
-    MAX_SHININESS,
-    NORMAL_SOURCES,
-    SPECULAR_FORMS,
-    Light,
-    Material,
-    Scene,
-    SceneObject,
-)
-from app.shading import MODE_NAMES, TERM_VIEWS
+from app.scene import NORMAL_SOURCES, Light, Material, Scene, SceneObject
+from app.shading import MODE_NAMES, SPECULAR_FORMS, TERM_VIEWS
 
 SHININESS_STEP = 1.25  # + and - multiply or divide by this
 CREASE_STEP = 5.0  # degrees per [ or ]
@@ -72,15 +65,12 @@ class ViewerState:
         if action.startswith("mode:"):
             return self._set_mode(action[len("mode:"):])
         if action in _TOGGLES:
-            name = _TOGGLES[action]
-            setattr(self, name, not getattr(self, name))
-            return Effect.NONE
+            return self.set_toggle(action, not getattr(self, _TOGGLES[action]))
         if action in _REQUESTS:
             return _REQUESTS[action]
         if action == "term_view":
             views = list(TERM_VIEWS)
-            self.term_view = views[(views.index(self.term_view) + 1) % len(views)]
-            return Effect.NONE
+            return self.set_term_view(views[(views.index(self.term_view) + 1) % len(views)])
         if action == "two_sided":
             return self.set_two_sided(not self.scene.render.two_sided)
         if action in ("shininess_up", "shininess_down"):
@@ -98,6 +88,21 @@ class ViewerState:
             raise ValueError(f"unknown mode {name!r}")
         self.mode = name
         self.compare = False  # choosing a method leaves the comparison view
+        return Effect.NONE
+
+    # ------------------------------------------------------------------ display
+    def set_toggle(self, action: str, value: bool) -> Effect:
+        """Switch the display toggle of key-map action `action` ("compare", "wireframe",
+        "normals", "help", "panel", "pause", "light_orbit") on or off."""
+        if action not in _TOGGLES:
+            raise ValueError(f"unknown toggle {action!r}")
+        setattr(self, _TOGGLES[action], bool(value))
+        return Effect.NONE
+
+    def set_term_view(self, view: str) -> Effect:
+        if view not in TERM_VIEWS:
+            raise ValueError(f"unknown term view {view!r}")
+        self.term_view = view
         return Effect.NONE
 
     # ------------------------------------------------------------------ scene edits
@@ -245,8 +250,8 @@ def prune(cache: MeshCache, scene: Scene) -> None:
     """Drop cached meshes the scene no longer uses, so sweeping the crease angle or
     dropping file after file does not grow host memory."""
     wanted = {(obj.mesh, obj.normals, float(obj.crease_angle)) for obj in scene.objects}
-    for key in [k for k in cache.prepared if k not in wanted]:
-        del cache.prepared[key]
+    for key in [k for k in cache.laid_out if k not in wanted]:
+        del cache.laid_out[key]
     specs = {obj.mesh for obj in scene.objects}
     for spec in [s for s in cache.loaded if s not in specs]:
         del cache.loaded[spec]

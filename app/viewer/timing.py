@@ -1,9 +1,9 @@
 """Frame time for the HUD: GPU timer queries where the driver's are real, wall time otherwise.
 
-On llvmpipe (and other software rasterisers) GL_TIME_ELAPSED reads ~27x below the wall time
-(notes/gl-conformance.md fact 13), so there the draw is timed with perf_counter around the
-draw and ctx.finish(). On a GPU a timer query is used, read one frame late so reading it
-never stalls the pipeline.
+On llvmpipe (and other software rasterisers, app/gpu/drivers.py) GL_TIME_ELAPSED reads ~27x
+below the wall time (docs/llvmpipe.md#timer-queries), so there the draw is timed with
+perf_counter around the draw and ctx.finish(). On a GPU a timer query is used, read one frame
+late so reading it never stalls the pipeline.
 """
 
 from __future__ import annotations
@@ -12,12 +12,9 @@ import statistics
 import time
 from collections import deque
 
-SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "software")
+from app.gpu.drivers import is_software
+
 WINDOW = 30  # frames in the HUD's running median
-
-
-def timer_queries_meaningful(renderer: str) -> bool:
-    return not any(name in renderer.lower() for name in SOFTWARE_RENDERERS)
 
 
 class FrameTimer:
@@ -25,7 +22,7 @@ class FrameTimer:
 
     def __init__(self, ctx, renderer: str):
         self.ctx = ctx
-        self.use_queries = timer_queries_meaningful(renderer)
+        self.use_queries = not is_software(renderer)
         self.source = "GPU timer" if self.use_queries else "wall clock"
         self._samples: deque[float] = deque(maxlen=WINDOW)
         self._queries = [ctx.query(time=True), ctx.query(time=True)] if self.use_queries else []

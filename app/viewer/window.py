@@ -15,7 +15,7 @@ import time
 import moderngl_window as mglw
 from moderngl_window.timers.clock import Timer
 
-from app.demo import display_available
+from app.display import NO_DISPLAY, display_available
 from app.errors import ShadelabError
 from app.viewer.core import ViewerCore, load_for_view
 from app.viewer.keymap import KEY_NAMES, action_for_char, action_for_key
@@ -23,8 +23,6 @@ from app.viewer.keymap import KEY_NAMES, action_for_char, action_for_key
 DEFAULT_WINDOW = "pyglet"
 MAX_FPS = 60.0  # a frame cap: without vsync (Xvfb, software GL) the loop would spin
 HIDDEN_FPS = 10.0  # minimised or zero-sized: poll events slowly, draw nothing
-NO_DISPLAY = ("no display (neither DISPLAY nor WAYLAND_DISPLAY is set), so no window can "
-              "open; use shadelab render [PATH] -o image.png to render without a window")
 
 
 def view_main(args) -> int:

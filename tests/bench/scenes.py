@@ -7,20 +7,20 @@ import numpy as np
 import trimesh
 
 from app.bench.cases import AMBIENT, FILL_LIGHT, KEY_LIGHT, MATERIAL, SPHERE_CAMERA
-from tests.helpers import array_scene, prepared_mesh
+from tests.helpers import array_scene, mesh_with_normals
 
 
 def icosphere(subdivisions: int):
     """A unit icosphere with its exact (radial) vertex normals, named as the builtin is."""
     mesh = trimesh.creation.icosphere(subdivisions)
-    return prepared_mesh(mesh.vertices, mesh.faces, normals=np.asarray(mesh.vertices),
+    return mesh_with_normals(mesh.vertices, mesh.faces, normals=np.asarray(mesh.vertices),
                          name=f"builtin:icosphere?subdivisions={subdivisions}")
 
 
 def torus(major: float, minor: float, sections: int, tube_sections: int):
     mesh = trimesh.creation.torus(major, minor, major_sections=sections,
                                   minor_sections=tube_sections)
-    return prepared_mesh(mesh.vertices, mesh.faces, name=(
+    return mesh_with_normals(mesh.vertices, mesh.faces, name=(
         f"builtin:torus?major={major:g}&minor={minor:g}&sections={sections}"
         f"&tube_sections={tube_sections}"))
 

@@ -12,7 +12,7 @@ import pytest
 from PIL import Image
 
 from app.bench.schema import validate
-from tests.conftest import REPO
+from tests.paths import REPO
 
 QUICK_LIMIT_S = 240  # the brief's budget is 2 minutes on 2 cores; twice that is a hang
 

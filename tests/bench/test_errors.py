@@ -1,4 +1,4 @@
-"""The GPU's three methods against the ground truth on the bench's sphere scene (issue 7):
+"""The GPU's methods against the ground truth on the bench's sphere scene:
 the ordering of their highlight error and the measured convergence of Phong shading."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The three GLSL programs against the model evaluated independently in float64 (issue 3)."""
+"""The GLSL programs against the model evaluated independently in float64 (tests/analytic.py)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from app.scene import Camera
 from app.shading import MODE_NAMES
 from app.uniforms import frame_uniforms
 from tests.analytic import equation, pixel_rays, ray_barycentrics, unit
-from tests.helpers import SHINY, array_scene, directional, point, prepared_mesh
+from tests.helpers import SHINY, array_scene, directional, mesh_with_normals, point
 
 SIZE = (128, 128)
 CAMERA = Camera(eye=(0.0, 0.0, 2.2), target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov_y=60.0)
@@ -23,7 +23,7 @@ AMBIENT = (0.3, 0.3, 0.3)
 
 
 def triangle_scene(light):
-    mesh = prepared_mesh(TRIANGLE, [[0, 1, 2]], NORMALS)
+    mesh = mesh_with_normals(TRIANGLE, [[0, 1, 2]], NORMALS)
     return array_scene([(mesh, SHINY)], lights=[light], camera=CAMERA, size=SIZE,
                        ambient=AMBIENT)
 
@@ -52,7 +52,9 @@ def expected_image(prepared, light, mode):
     if mode == "gouraud":
         vertex_colors = lit(tri_view, normals_view)
         return (bary @ vertex_colors).reshape(P.shape)
-    return lit(flat_p, unit(bary @ normals_view)).reshape(P.shape)
+    if mode == "phong":
+        return lit(flat_p, unit(bary @ normals_view)).reshape(P.shape)
+    raise ValueError(f"no expected image for shading method {mode!r}")
 
 
 @pytest.mark.parametrize("light_kind", sorted(LIGHTS))
@@ -66,11 +68,11 @@ def test_large_triangle_matches_equation(gl_engine, mode, light_kind):
     assert covered.sum() > 0.3 * SIZE[0] * SIZE[1], "the triangle should fill much of the image"
     expected = expected_image(prepared, light, mode)
     error = np.abs(frame.color - expected)[covered]
-    # 1e-5 absolute: values are O(1); float32 evaluation of the equation contributes a few
-    # ulp (~1e-7 each), interpolation of unit-scale attributes across a 128-px triangle with
-    # constant w (it faces the camera) ~1e-6 (notes §1.4 measured 1.8e-5 worst with w≡1 on
-    # random triangles, here the gradients are small), and alpha=8 amplifies an R·V error
-    # 8-fold: the budget is ~1e-5.
+    # 1e-5 absolute: values are O(1); float32 evaluation of the equation contributes a few ulp
+    # (~1e-7 each), interpolation of unit-scale attributes across a 128-px triangle with constant w
+    # (it faces the camera) ~1e-6 (docs/llvmpipe.md#attribute-interpolation: 1.8e-5 worst with w≡1
+    # on random triangles, here the gradients are small), and alpha=8 amplifies an R·V error 8-fold:
+    # the budget is ~1e-5.
     assert error.max() <= 1e-5, f"max error {error.max():.3g}"
 
 
@@ -78,7 +80,7 @@ def sphere_scene(mode="phong", two_sided=False, lights=None, size=(96, 96), spec
     import trimesh
 
     sphere = trimesh.creation.icosphere(subdivisions=2)
-    mesh = prepared_mesh(sphere.vertices, sphere.faces)
+    mesh = mesh_with_normals(sphere.vertices, sphere.faces)
     camera = Camera(eye=(0.4, 0.5, 3.2), target=(0, 0, 0), up=(0, 1, 0), fov_y=45)
     if lights is None:
         lights = [LIGHTS["point"], LIGHTS["directional"]]
@@ -120,7 +122,7 @@ def test_gouraud_at_a_vertex_on_a_pixel_centre_equals_the_vertex_equation(gl_eng
     positions = np.array([(0.0, 0.0, 0.0), *ring])
     faces = [[0, 1 + i, 1 + (i + 1) % 6] for i in range(6)]
     normals = unit(np.array([(0.2, 0.1, 1.0), *[(x, y, 0.6) for x, y, _ in ring]]))
-    mesh = prepared_mesh(positions, faces, normals)
+    mesh = mesh_with_normals(positions, faces, normals)
     camera = Camera(eye=(0.0, 0.0, 2.0), target=(0, 0, 0), up=(0, 1, 0), fov_y=50)
     light = LIGHTS["point"]
     prepared = array_scene([(mesh, SHINY)], lights=[light], camera=camera, size=size,
@@ -189,3 +191,8 @@ def test_every_program_compiles_and_renders_finite_for_any_light_counts(gl_engin
                     assert (frame.face >= 0).any()
                     compiled += 1
     assert len(gl_engine.renderer.programs) == compiled  # one program per specialisation
+
+
+def test_the_expected_image_refuses_a_method_it_does_not_know():
+    with pytest.raises(ValueError, match="no expected image"):
+        expected_image(triangle_scene(LIGHTS["point"]), LIGHTS["point"], "sepia")

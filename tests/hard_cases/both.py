@@ -1,8 +1,8 @@
 """Render one prepared scene on both engines and hold them to the same contract.
 
 Every float readback is asserted finite (llvmpipe's clamp(NaN) is 0, so NaN hides in 8-bit);
-GPU and reference must agree within app/compare.py's tolerances (derived in docs/numerics.md)
-and their window depths within DEPTH_TOL where their face ids agree.
+GPU and reference must agree within compare's tolerances (app/tolerance.py)
+and their window depths within DEPTH_ABS where their face ids agree.
 """
 
 from __future__ import annotations
@@ -12,9 +12,8 @@ from dataclasses import dataclass
 
 from app.compare import agreement
 from app.frame import Frame, assert_finite
+from app.tolerance import DEPTH_ABS
 from app.uniforms import frame_uniforms
-
-DEPTH_TOL = 2e-5  # gl-conformance.md §1.5: measured 5.2e-6 on llvmpipe; policy 2e-5
 
 
 @dataclass
@@ -56,7 +55,7 @@ def assert_agree(pair: Pair, prepared, eight_bit: bool = True) -> None:
                                      max(mismatch, stats.face_mismatch))
     failures = [f for f in stats.failures() if eight_bit or not f.startswith("8-bit")]
     assert not failures, f"{pair.gl.mode}: {failures}"
-    assert stats.depth_max_error <= DEPTH_TOL, f"depth error {stats.depth_max_error:.2e}"
+    assert stats.depth_max_error <= DEPTH_ABS, f"depth error {stats.depth_max_error:.2e}"
 
 
 def render_modes(engines, prepared, modes, uniforms=None, **kwargs) -> dict[str, Pair]:

@@ -1,10 +1,10 @@
 """The bad-input property, and how the fuzz tests reach it: in process and as a real process.
 
-Property (issue 4), for `shadelab render PATH -o OUT.npz`: either exit 0 with a valid .npz
-whose every float is finite, or exit 2 with exactly one stderr line `shadelab: error: ...`;
-never a traceback, never `shadelab: internal error`, never a hang, never a partial output
-(the output folder holds only OUT, which on failure is the untouched sentinel written before
-the run), never memory beyond what the input's size justifies (real processes only).
+The property (docs/numerics.md#fuzzing), for `shadelab render PATH -o OUT.npz`: either exit 0 with a
+valid .npz whose every float is finite, or exit 2 with exactly one stderr line `shadelab: error:
+...`; never a traceback, never `shadelab: internal error`, never a hang, never a partial output (the
+output folder holds only OUT, which on failure is the untouched sentinel written before the run),
+never memory beyond what the input's size justifies (real processes only).
 
 Budget: FUZZ_EXAMPLES hypothesis examples per strategy and FUZZ_SCALE variants per corrupted
 file, from SHADELAB_FUZZ_SCALE (default 1); the long run is documented in docs/numerics.md.
@@ -118,17 +118,7 @@ def run_in_process(args: list[str]) -> Outcome:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, previous)
-        _forget_meshes()
     return Outcome(status, stderr.getvalue(), time.perf_counter() - start)
-
-
-def _forget_meshes() -> None:
-    """app.api keeps every mesh it loaded (a front-end cache; a CLI run is one process). In
-    process, thousands of fuzzed files would pile up in it: empty it after each run."""
-    from app import api
-
-    api._MESHES.loaded.clear()
-    api._MESHES.prepared.clear()
 
 
 def run_process(args: list[str], cwd: Path | None = None) -> Outcome:

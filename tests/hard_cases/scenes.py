@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.scene import Camera, Material
-from tests.helpers import prepared_mesh
+from tests.helpers import mesh_with_normals
 
 EXACT_CAMERA = Camera(eye=(0.0, 0.0, 1.0), target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0),
                       fov_y=90.0)
@@ -28,11 +28,11 @@ def model_from_window(window_xy, size: int) -> np.ndarray:
 
 
 def window_mesh(window_xy, faces, size: int, normals=None):
-    """A PreparedMesh on z = 0 placed in window coordinates; normals default to +z."""
+    """A MeshWithNormals on z = 0 placed in window coordinates; normals default to +z."""
     positions = model_from_window(window_xy, size)
     if normals is None:
         normals = np.tile(UP_Z, (len(positions), 1))
-    return prepared_mesh(positions, faces, normals)
+    return mesh_with_normals(positions, faces, normals)
 
 
 def gl_pixels(frame, face=None) -> set[tuple[int, int]]:

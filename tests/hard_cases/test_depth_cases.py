@@ -1,4 +1,4 @@
-"""Depth hard cases (gl-conformance.md §1.5, §2.5, §5 cases 10 and 20): 24-bit depth, near/far.
+"""Depth hard cases (docs/llvmpipe.md#depth, docs/numerics.md#depth): 24-bit depth, near/far.
 
 A 24-bit depth buffer resolves Δd ≈ (f - n)·d² / (f·n·(2^24 - 1)) at eye distance d: with
 near/far = 0.01/1000, 1.5 units at d = 500, so two surfaces 1 unit apart there z-fight. near
@@ -13,14 +13,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from app.depth import DEPTH_MAX, quantize_depth
 from app.prepared import MeshCache, prepare_scene
 from app.scene import Camera, Material, RenderSettings, Scene, SceneObject
 from app.shading import MODE_NAMES
-from app.transforms import DEPTH_BITS, quantize_depth
+from app.tolerance import DEPTH_ABS
 from app.uniforms import camera_planes, frame_uniforms
 from tests.analytic import pixel_rays
-from tests.hard_cases.both import DEPTH_TOL, render_both, render_modes
-from tests.helpers import array_scene, directional, prepared_mesh
+from tests.hard_cases.both import render_both, render_modes
+from tests.helpers import array_scene, directional, mesh_with_normals
 
 pytestmark = pytest.mark.gl
 
@@ -31,12 +32,12 @@ FACES = [[0, 1, 2], [0, 2, 3]]
 
 def quad(half, z=0.0):
     corners = np.array([[-half, -half, z], [half, -half, z], [half, half, z], [-half, half, z]])
-    return prepared_mesh(corners, FACES, np.tile([0.0, 0.0, 1.0], (4, 1)))
+    return mesh_with_normals(corners, FACES, np.tile([0.0, 0.0, 1.0], (4, 1)))
 
 
 def resolution(near, far, d):
     """The smallest depth difference a 24-bit buffer tells apart at eye distance d."""
-    return (far - near) * d ** 2 / (far * near * ((1 << DEPTH_BITS) - 1))
+    return (far - near) * d ** 2 / (far * near * DEPTH_MAX)
 
 
 def far_share(frame, faces_per_object=2):
@@ -97,15 +98,15 @@ def test_window_depth_is_the_projected_depth_quantised_to_24_bits(engines, measu
     uniforms = frame_uniforms(prepared)
     p = uniforms.projection
     z_ndc = (p[2, 2] * -2.0 + p[2, 3]) / 2.0
-    expected = float(quantize_depth(0.5 * z_ndc + 0.5))
-    step = 1.0 / ((1 << DEPTH_BITS) - 1)
+    expected = float(quantize_depth(0.5 * z_ndc + 0.5)) / DEPTH_MAX
+    step = 1.0 / DEPTH_MAX
     for mode, pair in render_modes(engines, prepared, MODE_NAMES, uniforms).items():
         for frame in pair.frames:
             covered = frame.face >= 0
             assert covered.sum() > 100 and (~covered).sum() > 100
             assert (frame.depth[~covered] == 1.0).all()
             error = np.abs(frame.depth[covered] - expected).max()
-            assert error <= DEPTH_TOL + step, (mode, frame.engine, error)
+            assert error <= DEPTH_ABS + step, (mode, frame.engine, error)
             measure(f"{mode} {frame.engine} window depth error", error)
 
 
@@ -113,7 +114,7 @@ def test_crossing_planes_differ_between_engines_only_inside_the_depth_ambiguity_
                                                                                    measure):
     # Case 10: two planes crossing along a line at 0.4°. Away from the line one is clearly in
     # front; near it their window depths are within both engines' depth errors of each
-    # other (2·DEPTH_TOL) and rounding decides. Face ids may differ only there; at this
+    # other (2·DEPTH_ABS) and rounding decides. Face ids may differ only there; at this
     # angle the band is a few pixels wide.
     size = (64, 64)
     camera = Camera(eye=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0),
@@ -134,7 +135,7 @@ def test_crossing_planes_differ_between_engines_only_inside_the_depth_ambiguity_
         z_view = (rays * t[..., None])[..., 2]
         p = uniforms.projection
         depths.append(0.5 * (p[2, 2] * z_view + p[2, 3]) / -z_view + 0.5)
-    band = np.abs(depths[0] - depths[1]) < 2 * DEPTH_TOL
+    band = np.abs(depths[0] - depths[1]) < 2 * DEPTH_ABS
     pair = render_both(engines, prepared, "flat", uniforms, agree=False)
     differ = pair.gl.face != pair.ref.face
     assert not (differ & ~band).any(), np.argwhere(differ & ~band)[:5]
@@ -153,7 +154,7 @@ def test_fitted_near_far_never_clip_the_scene(engines, eye_z):
     import trimesh
 
     box = trimesh.creation.box(extents=(2.0, 2.0, 2.0))
-    mesh = prepared_mesh(box.vertices, box.faces, box.vertex_normals)
+    mesh = mesh_with_normals(box.vertices, box.faces, box.vertex_normals)
     camera = Camera(eye=(0.3, 0.2, eye_z), target=(0.0, 0.0, -1.0), up=(0.0, 1.0, 0.0),
                     fov_y=70.0)
     fitted = array_scene([(mesh, MATTE)], lights=[LIGHT], camera=camera, size=(48, 48),
@@ -174,11 +175,11 @@ def test_fitted_near_far_never_clip_the_scene(engines, eye_z):
 
 
 def test_near_far_that_hide_the_whole_scene_are_refused_not_rendered_empty(engines):
-    # §2.5: 1 - z_window ≈ near / d. Beyond d = near·2^24 the float32 window depth and the
-    # 24-bit buffer round it to 1.0, the cleared value, and GL_LESS rejects every fragment:
-    # a valid-looking scene (near = 1e-9, far = 1000, a sphere 3 away) rendered an empty
-    # image without a word. camera_planes refuses such a near (within 4 steps of the far
-    # plane, d > near·2^22); one step above that limit the sphere renders on both engines.
+    # docs/llvmpipe.md#depth: 1 - z_window ≈ near / d. Beyond d = near·2^24 the float32 window depth
+    # and the 24-bit buffer round it to 1.0, the cleared value, and GL_LESS rejects every fragment:
+    # a valid-looking scene (near = 1e-9, far = 1000, a sphere 3 away) rendered an empty image
+    # without a word. camera_planes refuses such a near (within 4 steps of the far plane, d >
+    # near·2^22); one step above that limit the sphere renders on both engines.
     from app.errors import ShadelabError
     from app.uniforms import NEAR_DEPTH_REACH
 

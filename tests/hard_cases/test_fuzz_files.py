@@ -1,4 +1,4 @@
-"""Corrupted copies of every file in ../shared/meshes through `shadelab render` (issue 4).
+"""Corrupted copies of every file in ../shared/meshes through `shadelab render`.
 
 Each file is truncated at several points (1 byte, a third, two thirds, all but the last byte)
 and copied with random bytes replaced, all seeded by the file's name; SHADELAB_FUZZ_SCALE
@@ -18,7 +18,6 @@ from pathlib import Path
 
 import pytest
 
-from tests.conftest import SHARED_MESHES
 from tests.hard_cases.fuzz import (
     FUZZ_SCALE,
     check,
@@ -28,6 +27,7 @@ from tests.hard_cases.fuzz import (
     run_in_process,
     run_process,
 )
+from tests.paths import SHARED_MESHES
 
 pytestmark = pytest.mark.gl
 

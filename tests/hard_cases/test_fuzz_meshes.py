@@ -1,5 +1,5 @@
 """Fuzzed mesh arrays: through app.meshes.mesh_from_arrays (the API every loader ends in) and
-through mesh files written from them, rendered by `shadelab render` (issue 4).
+through mesh files written from them, rendered by `shadelab render` (docs/numerics.md#fuzzing).
 
 Arrays: NaN, ±inf, magnitudes up to 1e300, out-of-range and negative indices, float and
 unsigned index types, wrong shapes and types, empty arrays, and views that claim a billion
@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from app.errors import ShadelabError
-from app.meshes import ZERO_AREA_SINE, mesh_from_arrays, prepare_mesh
+from app.meshes import ZERO_AREA_SINE, mesh_from_arrays, with_normals
 from tests.hard_cases.fuzz import (
     FUZZ_EXAMPLES,
     check,
@@ -137,25 +137,24 @@ def assert_valid(mesh) -> None:
             * np.linalg.norm(e2, axis=1)).all()
 
 
-def render_prepared_mesh(prepared_mesh) -> None:
+def render_mesh(mesh) -> None:
     """The default scene fitted around the mesh, rendered on both engines: finite."""
+    from app.fitted_scene import fitted_scene
     from app.frame import assert_finite
     from app.gpu.engine import GLEngine
     from app.gpu.offscreen import shared_context
     from app.layout import build_layout
     from app.prepared import PreparedObject, PreparedScene
     from app.reference.render import ReferenceEngine
-    from app.scene import fitted_scene
     from app.transforms import model_matrix
     from app.uniforms import frame_uniforms
 
-    radius = float(np.sqrt((prepared_mesh.positions ** 2).sum(axis=1).max()))
-    scene = fitted_scene("arrays", prepared_mesh.center, radius)
+    radius = float(np.sqrt((mesh.positions ** 2).sum(axis=1).max()))
+    scene = fitted_scene("arrays", mesh.center, radius)
     scene = replace(scene, render=replace(scene.render, size=(16, 16)))
-    model = model_matrix((0, 0, 0), (0, 0, 0), (1, 1, 1), prepared_mesh.center)
-    obj = PreparedObject(scene.objects[0], prepared_mesh, build_layout(prepared_mesh), model, 0,
-                         radius)
-    prepared = PreparedScene(scene, (obj,), prepared_mesh.center, radius)
+    model = model_matrix((0, 0, 0), (0, 0, 0), (1, 1, 1), mesh.center)
+    obj = PreparedObject(scene.objects[0], mesh, build_layout(mesh), model, 0, radius)
+    prepared = PreparedScene(scene, (obj,), mesh.center, radius)
     uniforms = frame_uniforms(prepared)
     gl = _ENGINES.setdefault("gl", GLEngine(shared_context()))
     reference = _ENGINES.setdefault("numpy", ReferenceEngine())
@@ -178,10 +177,10 @@ def test_mesh_arrays_are_validated_or_refused_with_one_clean_error(case):
             event("refused")
             return
         assert_valid(mesh)
-        prepared = prepare_mesh(mesh, normals="file")
-        assert np.isfinite(prepared.normals).all()
-        np.testing.assert_allclose(np.linalg.norm(prepared.normals, axis=1), 1, rtol=1e-9)
-        render_prepared_mesh(prepared)
+        smooth = with_normals(mesh, normals="file")
+        assert np.isfinite(smooth.normals).all()
+        np.testing.assert_allclose(np.linalg.norm(smooth.normals, axis=1), 1, rtol=1e-9)
+        render_mesh(smooth)
         event("rendered")
 
 

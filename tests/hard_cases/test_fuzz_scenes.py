@@ -1,4 +1,4 @@
-"""Fuzzed scene documents through `shadelab render` (issue 4).
+"""Fuzzed scene documents through `shadelab render` (docs/numerics.md#fuzzing).
 
 Hypothesis starts from a valid scene and applies up to four mutations: a value replaced by
 one of another type or an extreme magnitude (NaN, ±inf, 1e308, 5e-324, 10^30, -0.0, huge

@@ -2,7 +2,7 @@
 scales and positions, non-uniform and mirrored transforms, a camera looking along `up`.
 
 Meshes go through the app's own pipeline (app.meshes.mesh_from_arrays / load_mesh ->
-prepare_mesh -> layout) unless a case needs a state that pipeline never produces (a zero
+with_normals -> layout) unless a case needs a state that pipeline never produces (a zero
 vertex normal), which is then built by hand and says so. Every render is on both engines,
 finite, and agreeing (tests/hard_cases/both.py).
 """
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from app.errors import ShadelabError
-from app.meshes import load_mesh, mesh_from_arrays, prepare_mesh
+from app.meshes import load_mesh, mesh_from_arrays, with_normals
 from app.prepared import MeshCache, prepare_scene
 from app.reference.vertex import mat_vec_f32
 from app.scene import Camera, Light, Material, RenderSettings, Scene, SceneObject
@@ -24,7 +24,7 @@ from app.uniforms import frame_uniforms
 from tests.analytic import equation, unit
 from tests.hard_cases.both import render_both, render_modes
 from tests.hard_cases.scenes import EXACT_CAMERA, UP_Z, window_mesh
-from tests.helpers import array_scene, directional, point, prepared_mesh
+from tests.helpers import array_scene, directional, mesh_with_normals, point
 
 pytestmark = pytest.mark.gl
 
@@ -51,7 +51,7 @@ def test_zero_area_and_coincident_corners_are_dropped_and_slivers_render(engines
                       [0, 1, 7]])  # sliver, area 5e-8
     mesh = mesh_from_arrays(positions, faces, name="degenerate")
     assert mesh.dropped_faces == 2 and "dropped 2 zero-area triangles" in mesh.warnings[0]
-    prepared_mesh_ = prepare_mesh(mesh, normals="angle")
+    prepared_mesh_ = with_normals(mesh, normals="angle")
     assert prepared_mesh_.welded_vertices == 6  # 8 given, 5 unused after the drop... welded
     assert np.isfinite(prepared_mesh_.normals).all()
     assert np.allclose(np.linalg.norm(prepared_mesh_.normals, axis=1), 1)
@@ -72,7 +72,7 @@ def test_box_with_zero_file_normals_is_recomputed_and_every_side_stays_flat(engi
     mesh = load_mesh(path)
     lengths = np.linalg.norm(mesh.normals, axis=1)
     assert (lengths == 0).sum() == 4
-    prepared_box = prepare_mesh(mesh, normals="file")
+    prepared_box = with_normals(mesh, normals="file")
     assert any("zero-length" in w for w in prepared_box.warnings), prepared_box.warnings
     assert np.allclose(np.linalg.norm(prepared_box.normals, axis=1), 1)
     camera = Camera(eye=(1.2, 0.9, 1.6), target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov_y=50)
@@ -93,8 +93,8 @@ def test_box_with_zero_file_normals_is_recomputed_and_every_side_stays_flat(engi
 
 
 def test_vertex_normals_that_cancel_fall_back_to_the_face_normal(engines):
-    # DESIGN §1, notes §5.15: vertex normals (0,0,1), (0,0,-1), (0,0,1) (a file can hold
-    # these; prepare_mesh adopts valid file normals). The interpolated normal's z is
+    # docs/model.md#undefined-vectors: vertex normals (0,0,1), (0,0,-1), (0,0,1) (a file can hold
+    # these; with_normals adopts valid file normals). The interpolated normal's z is
     # 1 - x/8 in pixel units, exactly 0 on column 8 (dyadic corners, w = 1: exact on both
     # engines), where Phong must use the face normal (0,0,1): those pixels equal the same
     # scene with every normal (0,0,1), bit for bit. Left of it the normal is +z (lit), right
@@ -129,7 +129,7 @@ def test_cone_apex_and_a_hand_made_zero_vertex_normal_stay_finite(engines):
     # normal: it recomputes them): Gouraud falls back to the view axis, Phong's interpolated
     # normal is the other corners' (or the face normal where all vanish), and both engines
     # stay finite and agree.
-    cone = prepare_mesh(load_mesh("builtin:cone?sections=24&height=1.2"))
+    cone = with_normals(load_mesh("builtin:cone?sections=24&height=1.2"))
     apex = int(np.argmax(cone.positions[:, 2]))
     assert (cone.positions[:, 2] == cone.positions[apex, 2]).sum() == 1
     np.testing.assert_allclose(cone.normals[apex], UP_Z, atol=1e-12)
@@ -151,7 +151,7 @@ def open_bowl():
     sphere = trimesh.creation.icosphere(subdivisions=3)
     lower = sphere.triangles_center[:, 2] < -0.05
     mesh = mesh_from_arrays(sphere.vertices, sphere.faces[lower], name="bowl")
-    return prepare_mesh(mesh, normals="angle", crease_angle=180.0)
+    return with_normals(mesh, normals="angle", crease_angle=180.0)
 
 
 @pytest.mark.parametrize("two_sided", [False, True])
@@ -183,7 +183,7 @@ def test_non_manifold_mesh_renders_on_both_engines(engines):
                           [0, 1, 0], [0.8, 1.6, 0.2], [-0.8, 1.6, 0.2],  # bow tie at (0, 1, 0)
                           [0.8, 2.2, 0.1], [-0.8, 2.2, 0.1]], np.float64)
     faces = np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4], [5, 6, 8], [5, 9, 7]])
-    mesh = prepare_mesh(mesh_from_arrays(positions, faces, name="non-manifold"))
+    mesh = with_normals(mesh_from_arrays(positions, faces, name="non-manifold"))
     assert np.isfinite(mesh.normals).all() and not mesh.watertight
     camera = Camera(eye=(0.8, 0.9, 3.4), target=(0.0, 0.6, 0.3), up=(0.0, 1.0, 0.0), fov_y=55)
     for two_sided in (False, True):
@@ -259,9 +259,9 @@ def test_a_one_micron_object_renders_like_a_one_metre_one(engines, measure):
 @pytest.mark.parametrize("offset", [(1e6, 0.0, 0.0), (-7e5, 4e5, 6e5)])
 def test_an_object_a_million_units_out_renders_like_one_at_the_origin(engines, measure,
                                                                      offset):
-    # Notes §2.6, §5.19: positions stay local to the object; view·model is composed in
-    # float64 (camera-relative) and only then rounded to float32. The image at 1e6 equals
-    # the image at the origin: face ids everywhere, colours to 1e-6 (the float64 products
+    # docs/llvmpipe.md#large-coordinates: positions stay local to the object; view·model is
+    # composed in float64 (camera-relative) and only then rounded to float32. The image at 1e6
+    # equals the image at the origin: face ids everywhere, colours to 1e-6 (the float64 products
     # differ in their last bits, ~1e-10 relative, before the float32 rounding).
     cache = MeshCache()
     for mode in MODE_NAMES:
@@ -275,7 +275,7 @@ def test_an_object_a_million_units_out_renders_like_one_at_the_origin(engines, m
 
 def test_a_mesh_file_whose_coordinates_are_near_1e6_is_recentred_without_jitter(engines,
                                                                                measure):
-    # The same shape with its vertices stored at 1e6: prepare_mesh recentres it (the offset
+    # The same shape with its vertices stored at 1e6: with_normals recentres it (the offset
     # goes into the float64 model matrix), so its image matches the shape stored at the
     # origin and placed at 1e6 by translate. A float32 world-space pipeline would not: world
     # positions at 1e6 are multiples of 0.0625, which moves corners by pixels here.
@@ -283,8 +283,8 @@ def test_a_mesh_file_whose_coordinates_are_near_1e6_is_recentred_without_jitter(
 
     sphere = trimesh.creation.icosphere(subdivisions=2)
     far = np.array([1e6, -1e6, 5e5])
-    stored_far = prepare_mesh(mesh_from_arrays(sphere.vertices + far, sphere.faces))
-    stored_here = prepare_mesh(mesh_from_arrays(sphere.vertices, sphere.faces))
+    stored_far = with_normals(mesh_from_arrays(sphere.vertices + far, sphere.faces))
+    stored_here = with_normals(mesh_from_arrays(sphere.vertices, sphere.faces))
     np.testing.assert_allclose(stored_far.center, far)
     camera = Camera(eye=tuple(far + [0.9, 1.1, 2.7]), target=tuple(far), fov_y=40.0,
                     near=1.0, far=6.0)
@@ -317,7 +317,7 @@ def test_non_uniform_scale_uses_the_inverse_transpose_normal(engines, measure):
     # reference match the equation with the true normal to 1e-5 (float32 evaluation, as
     # tests/gpu/test_programs.py), and the wrong normal would miss by more than 0.02.
     triangle = np.array([[-0.2, -0.25, 0.1], [0.25, -0.2, -0.15], [0.0, 0.3, 0.05]])
-    mesh = prepared_mesh(triangle, [[0, 1, 2]])
+    mesh = mesh_with_normals(triangle, [[0, 1, 2]])
     scale = (3.0, 1.0, 1.0)
     camera = Camera(eye=(0.3, 0.2, 2.5), target=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov_y=45)
     light = point((2.0, 1.0, 2.0))
@@ -352,7 +352,7 @@ def bumpy_sphere():
     sphere = trimesh.creation.icosphere(subdivisions=2)
     v = sphere.vertices
     bump = 1 + 0.15 * np.sin(3 * v[:, 0] + 1) * np.cos(2 * v[:, 1] - 0.5) + 0.1 * v[:, 0]
-    return prepare_mesh(mesh_from_arrays(v * bump[:, None], sphere.faces), normals="angle")
+    return with_normals(mesh_from_arrays(v * bump[:, None], sphere.faces), normals="angle")
 
 
 @pytest.mark.parametrize("two_sided", [False, True])
@@ -388,13 +388,13 @@ def test_mirrored_object_is_the_mirror_image_with_front_faces_kept(engines, meas
 
 def test_a_camera_looking_along_up_is_refused_and_the_orbit_camera_never_gets_there(engines,
                                                                                     tmp_path):
-    # look_at is NaN when the view direction is parallel to up (notes §2.6). A scene file
-    # with such a camera is refused by the loader (tests/test_scene.py checks up parallel);
-    # here: anti-parallel and within 1e-9 rad, and the same camera handed to the API, which
-    # used to render an empty image without a word. The viewer's orbit camera clamps its
+    # look_at is NaN when the view direction is parallel to up (docs/llvmpipe.md#large-coordinates).
+    # A scene file with such a camera is refused by the loader (tests/test_scene.py checks up
+    # parallel); here: anti-parallel and within 1e-9 rad, and the same camera handed to the API,
+    # which used to render an empty image without a word. The viewer's orbit camera clamps its
     # pitch: at the clamp the render is finite and agreeing on both engines.
     from app import api
-    from app.scene import load_scene
+    from app.scene_file import load_scene
     from app.viewer.orbit import PITCH_LIMIT, OrbitCamera
 
     body = '[[object]]\nmesh = "builtin:icosphere?subdivisions=1"\n'
@@ -415,7 +415,7 @@ def test_a_camera_looking_along_up_is_refused_and_the_orbit_camera_never_gets_th
         orbit = OrbitCamera(CAMERA)
         orbit.orbit(0.0, dy)
         assert abs(orbit.pose.pitch) == PITCH_LIMIT
-        prepared = array_scene([(prepare_mesh(load_mesh("builtin:icosphere")), MATERIAL)],
+        prepared = array_scene([(with_normals(load_mesh("builtin:icosphere")), MATERIAL)],
                                lights=LIGHTS, camera=CAMERA, size=(32, 32))
         uniforms = frame_uniforms(prepared, camera=orbit.camera())
         pair = render_both(engines, prepared, "phong", uniforms)

@@ -1,4 +1,4 @@
-"""Illumination hard cases (gl-conformance.md §5, cases 11-16 and 24), on the GPU and the reference.
+"""Illumination hard cases (docs/numerics.md#illumination), on the GPU and the reference.
 
 Two levels. The probe (tests/hard_cases/glsl_probe.py) runs lighting.glsl's light_term and
 shade on float32 inputs chosen exactly (L·N = 0, R·V = 1 + 1 ulp, P = 0, a light at P) and
@@ -23,7 +23,7 @@ from tests.analytic import equation, pixel_rays, unit
 from tests.hard_cases.both import eight_bit_holds, render_both, render_modes
 from tests.hard_cases.glsl_probe import reference
 from tests.hard_cases.scenes import EXACT_CAMERA, UP_Z, window_mesh
-from tests.helpers import array_scene, directional, point, prepared_mesh
+from tests.helpers import array_scene, directional, mesh_with_normals, point
 
 pytestmark = pytest.mark.gl
 
@@ -79,7 +79,7 @@ def test_r_dot_v_of_one_and_one_ulp_above_give_exactly_ks_is_never_more(probe, f
 
 @pytest.mark.parametrize("form", FORMS)
 def test_alpha_zero_gives_ks_is_exactly_where_both_dots_are_positive(probe, form):
-    # Case 11, DESIGN §1: alpha = 0 means a specular term of ks·i_s wherever L·N > 0 and
+    # docs/model.md#inclusion-rules: alpha = 0 means a specular term of ks·i_s wherever L·N > 0 and
     # R·V > 0, and 0 elsewhere, including R·V = 0 exactly and R·V < 0, where pow(0, 0) or
     # pow(negative, 0) would be undefined (llvmpipe: pow(0, 0) = 0).
     n = np.tile(UP_Z, (4, 1))
@@ -135,7 +135,7 @@ def plane_scene(material, light, *, size=64, fov_y=90.0, two_sided=False, specul
     """The z = 0 plane seen head-on by the exact camera (w = 1 everywhere), normals +z."""
     half = 4.0  # far beyond the view at fov 90: the whole image is the plane
     corners = np.array([[-half, -half, 0], [half, -half, 0], [half, half, 0], [-half, half, 0]])
-    mesh = prepared_mesh(corners, [[0, 1, 2], [0, 2, 3]], np.tile(UP_Z, (4, 1)))
+    mesh = mesh_with_normals(corners, [[0, 1, 2], [0, 2, 3]], np.tile(UP_Z, (4, 1)))
     camera = replace(EXACT_CAMERA, fov_y=fov_y)
     return array_scene([(mesh, material)], lights=[light], camera=camera, size=(size, size),
                        ambient=(0.25, 0.25, 0.25), two_sided=two_sided, specular=specular)
@@ -277,7 +277,7 @@ def dish_mesh(n=9):
     i, j = np.meshgrid(k, k)
     a = (j * n + i).ravel()
     faces = np.r_[np.c_[a, a + 1, a + n + 1], np.c_[a, a + n + 1, a + n]]
-    return prepared_mesh(positions, faces, normals), positions
+    return mesh_with_normals(positions, faces, normals), positions
 
 
 def test_point_light_exactly_on_a_vertex_of_a_transformed_dish(engines):
@@ -333,7 +333,7 @@ def test_eye_exactly_on_a_vertex_sees_none_of_the_triangles_through_it(engines):
     import trimesh
 
     sphere = trimesh.creation.icosphere(subdivisions=2)
-    mesh = prepared_mesh(sphere.vertices, sphere.faces)
+    mesh = mesh_with_normals(sphere.vertices, sphere.faces)
     vertex = int(np.argmax(sphere.vertices @ unit(np.array([0.3, 0.5, 0.8]))))
     eye = tuple(sphere.vertices[vertex])
     camera = Camera(eye=eye, target=(0.0, 0.0, 0.0), up=(0.0, 0.0, 1.0), fov_y=100.0,

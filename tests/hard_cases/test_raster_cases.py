@@ -1,4 +1,4 @@
-"""Rasterisation hard cases (gl-conformance.md §5, cases 1-9 and 18), end to end through shading.
+"""Rasterisation hard cases (docs/numerics.md#rasterisation), end to end through shading.
 
 tests/reference/ checks the reference rasteriser alone on hand-made clip coordinates; here the
 same cases go through the whole pipeline (scene -> uniforms -> vertex stage -> raster ->
@@ -26,7 +26,7 @@ from tests.hard_cases.scenes import (
     gl_pixels,
     window_mesh,
 )
-from tests.helpers import array_scene, directional, point, prepared_mesh
+from tests.helpers import array_scene, directional, mesh_with_normals, point
 
 pytestmark = pytest.mark.gl
 
@@ -138,7 +138,7 @@ def test_triangle_crossing_the_near_plane_is_clipped_not_wrapped(engines, measur
     camera = Camera(eye=(0.0, 0.0, 0.0), target=(0.0, -0.3, -1.0), up=(0.0, 1.0, 0.0),
                     fov_y=60.0, near=0.05, far=50.0)
     floor = np.array([[-3.0, -0.5, 4.0], [3.0, -0.5, 4.0], [3.0, -0.5, -9.0], [-3.0, -0.5, -9.0]])
-    mesh = prepared_mesh(floor, [[0, 1, 2], [0, 2, 3]], np.tile([0.0, 1.0, 0.0], (4, 1)))
+    mesh = mesh_with_normals(floor, [[0, 1, 2], [0, 2, 3]], np.tile([0.0, 1.0, 0.0], (4, 1)))
     prepared = array_scene([(mesh, PLAIN)], lights=[point((0.5, 1.5, -2.0))], camera=camera,
                            size=size, ambient=(0.2, 0.2, 0.2))
     uniforms = frame_uniforms(prepared)
@@ -193,7 +193,7 @@ def test_huge_off_screen_triangle_covers_everything_with_exact_interior_attribut
     # themselves are the float32 equation (~1e-7 from float64). Measured: see numerics.md.
     size = 32
     big = np.array([[-1e4, -1e4, 0.0], [1e4, -1e4, 0.0], [0.0, 1e4, 0.0]])
-    mesh = prepared_mesh(big, [[0, 1, 2]], unit(np.array([[-0.4, 0, 1], [0.4, -0.2, 1],
+    mesh = mesh_with_normals(big, [[0, 1, 2]], unit(np.array([[-0.4, 0, 1], [0.4, -0.2, 1],
                                                            [0, 0.5, 1]])))
     material = Material(ka=(0.1, 0.1, 0.1), kd=(0.6, 0.6, 0.6), ks=(0.3, 0.3, 0.3),
                         shininess=2.0)
@@ -221,14 +221,14 @@ def test_huge_off_screen_triangle_covers_everything_with_exact_interior_attribut
 
 def test_perspective_correct_interpolation_on_a_grazing_floor(engines, measure):
     # Case 8: a floor seen from 0.25 above it, w from ~0.3 to ~8 (ratio ~25). Gouraud colours
-    # follow the perspective-correct (3D barycentric) mix of the corner colours to 2e-4 (notes
-    # §1.4, §5.8: perspective attributes measured to 1.1e-4 with w in [0.2, 5]); an affine
+    # follow the perspective-correct (3D barycentric) mix of the corner colours to 2e-4
+    # (docs/llvmpipe.md#attribute-interpolation: measured to 1.1e-4 with w in [0.2, 5]); an affine
     # (window-space) mix misses by far more, so the check can tell the two apart.
     size = (64, 64)
     camera = Camera(eye=(0.0, 0.25, 0.0), target=(0.0, 0.0, -4.0), up=(0.0, 1.0, 0.0),
                     fov_y=50.0, near=0.05, far=20.0)
     floor = np.array([[-0.6, 0.0, -0.3], [0.6, 0.0, -0.3], [3.0, 0.0, -8.0], [-3.0, 0.0, -8.0]])
-    mesh = prepared_mesh(floor, [[0, 1, 2], [0, 2, 3]], np.tile([0.0, 1.0, 0.0], (4, 1)))
+    mesh = mesh_with_normals(floor, [[0, 1, 2], [0, 2, 3]], np.tile([0.0, 1.0, 0.0], (4, 1)))
     material = Material(ka=(0.0, 0.0, 0.0), kd=(1.0, 1.0, 1.0), ks=(0.0, 0.0, 0.0),
                         shininess=1.0)
     light = point((0.0, 0.4, -0.3))  # bright at the near corners, dim far away
@@ -326,4 +326,4 @@ def _cell_mesh(window_xy, size):
     xy = np.asarray(window_xy, np.float64)
     positions = np.c_[(xy[:, 0] - w / 2) / (h / 2), (xy[:, 1] - h / 2) / (h / 2),
                       np.zeros(len(xy))]
-    return prepared_mesh(positions, [[0, 1, 2], [0, 2, 3]], np.tile([0.0, 0.0, 1.0], (4, 1)))
+    return mesh_with_normals(positions, [[0, 1, 2], [0, 2, 3]], np.tile([0.0, 0.0, 1.0], (4, 1)))

@@ -1,5 +1,6 @@
 """The two specular forms on the GPU (llvmpipe): the stable one within 1e-4 relative up to
-alpha = 20000, the naive pow measurably worse at high alpha (DESIGN §1, notes §2.3).
+alpha = 20000, the naive pow measurably worse at high alpha (docs/model.md#specular-forms,
+docs/llvmpipe.md#specular-power).
 
 The measurement is benchmarks/specular_forms.py's (it writes docs/specular-forms.md): the
 lobe sampled from R = V out to 1e-4 of its peak over 64 random orientations, errors taken
@@ -10,12 +11,12 @@ from __future__ import annotations
 
 import pytest
 
+from app.tolerance import STABLE_REL
 from benchmarks.specular_forms import lobe_scene, measure_form
 from tests.hard_cases.both import eight_bit_holds, render_both
 
 pytestmark = pytest.mark.gl
 
-STABLE_REL = 1e-4  # DESIGN §1: the stable form's bound up to alpha = 20000
 
 
 @pytest.mark.parametrize("alpha", [1, 32, 512, 4096, 20000])

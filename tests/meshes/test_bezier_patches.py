@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from app.errors import ShadelabError
-from app.meshes import load_mesh, prepare_mesh
+from app.meshes import load_mesh, with_normals
 from app.meshes.bezier_patches import STEPS, PatchError, read_patches
-from app.meshes.normals import edge_pairs, face_geometry, weld_rows
-from tests.conftest import SHARED_MESHES
+from app.meshes.normals import face_geometry
+from app.meshes.topology import edge_pairs, weld_rows
+from tests.paths import SHARED_MESHES
 
 # A single flat bicubic patch on the unit square, control points on a 3x3-spaced grid
 FLAT = "1\n" + ",".join(str(i) for i in range(1, 17)) + "\n16\n" + "".join(
@@ -79,8 +80,8 @@ def test_teapot_seams_weld_shut_and_only_open_curves_stay_open():
 def test_teapot_faces_point_outwards_and_the_surface_interpolates_its_corners():
     data = teapot_bytes()
     mesh = load_mesh(str(SHARED_MESHES / "newell_teapot.patches"))
-    prepared = prepare_mesh(mesh, normals="angle")
-    corners = prepared.positions[prepared.faces] + prepared.center
+    smoothed = with_normals(mesh, normals="angle")
+    corners = smoothed.positions[smoothed.faces] + smoothed.center
     volume = np.einsum("ij,ij->", corners[:, 0], np.cross(corners[:, 1], corners[:, 2])) / 6
     assert volume > 0
     # on the body's sides, away from the handle and spout (which lie along the x axis),
@@ -89,7 +90,7 @@ def test_teapot_faces_point_outwards_and_the_surface_interpolates_its_corners():
     ring = (np.hypot(x, y) > 1.5) & (z > 0.3) & (z < 2.2) & (np.abs(y) > 1.0)
     assert ring.sum() > 100
     vertex_normal = np.zeros_like(mesh.positions)
-    vertex_normal[mesh.faces.ravel()] = prepared.normals[prepared.faces.ravel()]
+    vertex_normal[mesh.faces.ravel()] = smoothed.normals[smoothed.faces.ravel()]
     radial = np.einsum("ij,ij->i", vertex_normal[ring][:, :2], mesh.positions[ring][:, :2])
     assert (radial > 0).all()
     # a Bezier patch passes through its four corner control points, exactly

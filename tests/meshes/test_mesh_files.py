@@ -14,9 +14,10 @@ import pytest
 import trimesh
 
 from app.errors import ShadelabError
-from app.meshes import load_mesh, prepare_mesh
-from app.meshes.normals import edge_pairs, face_geometry, weld_rows
-from tests.conftest import SHARED_MESHES
+from app.meshes import load_mesh, with_normals
+from app.meshes.normals import face_geometry
+from app.meshes.topology import edge_pairs, weld_rows
+from tests.paths import SHARED_MESHES
 
 MESH_SUFFIXES = {".obj", ".ply", ".stl", ".off", ".glb", ".gltf", ".patches"}
 HAS_DRACO = importlib.util.find_spec("DracoPy") is not None
@@ -92,13 +93,13 @@ def test_shared_mesh_loads_with_the_documented_counts(name):
     if dropped is not None:
         assert mesh.dropped_faces == dropped
         assert len(mesh.faces) == faces - dropped
-    prepared = prepare_mesh(mesh)
+    smoothed = with_normals(mesh)
     if welded is not None:
-        assert prepared.welded_vertices == welded
+        assert smoothed.welded_vertices == welded
     if watertight is not None:
-        assert prepared.watertight == watertight
-    assert np.isfinite(prepared.normals).all()
-    np.testing.assert_allclose(np.linalg.norm(prepared.normals, axis=1), 1.0, rtol=1e-12)
+        assert smoothed.watertight == watertight
+    assert np.isfinite(smoothed.normals).all()
+    np.testing.assert_allclose(np.linalg.norm(smoothed.normals, axis=1), 1.0, rtol=1e-12)
 
 
 @pytest.mark.parametrize("name", sorted(set(EXPECTED) - {"concave_polygon.obj",
@@ -150,24 +151,24 @@ def test_crease_edge_counts_match_sources(name, over_30):
     a, b, _ = edge_pairs(faces, len(first))
     cosine = np.einsum("ij,ij->i", normals[a // 3], normals[b // 3])
     assert int((cosine < np.cos(np.radians(30))).sum()) == over_30
-    splits = prepare_mesh(mesh, normals="angle").crease_splits
+    splits = with_normals(mesh, normals="angle").crease_splits
     assert splits > 0
 
 
 def test_box_bad_normals_recomputed_so_the_box_stays_a_box():
-    prepared = prepare_mesh(load_mesh(str(shared("BoxBadNormals.glb"))))
-    assert any("file normals are zero-length" in w for w in prepared.warnings)
-    p = prepared.positions[prepared.faces]
+    smoothed = with_normals(load_mesh(str(shared("BoxBadNormals.glb"))))
+    assert any("file normals are zero-length" in w for w in smoothed.warnings)
+    p = smoothed.positions[smoothed.faces]
     face_normals = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     face_normals /= np.linalg.norm(face_normals, axis=1, keepdims=True)
-    np.testing.assert_allclose(prepared.normals[prepared.faces],
+    np.testing.assert_allclose(smoothed.normals[smoothed.faces],
                                np.repeat(face_normals[:, None], 3, axis=1), atol=1e-6)
 
 
 def test_file_normals_are_adopted_where_valid():
-    prepared = prepare_mesh(load_mesh(str(shared("fandisk.obj"))))
-    assert prepared.normal_source == "file" and prepared.crease_splits == 0
-    computed = prepare_mesh(load_mesh(str(shared("fandisk.obj"))), normals="angle")
+    smoothed = with_normals(load_mesh(str(shared("fandisk.obj"))))
+    assert smoothed.normal_source == "file" and smoothed.crease_splits == 0
+    computed = with_normals(load_mesh(str(shared("fandisk.obj"))), normals="angle")
     assert computed.normal_source == "angle" and computed.crease_splits > 0
 
 
@@ -324,13 +325,13 @@ def test_gltf_node_transforms_are_applied_and_mirroring_keeps_faces_outward(tmp_
     assert total_area(mesh.positions, mesh.faces) == pytest.approx(6 + 24 + 6, rel=1e-9)
     np.testing.assert_allclose(mesh.positions.min(axis=0), [-5.5, -1, -1])
     np.testing.assert_allclose(mesh.positions.max(axis=0), [11, 1, 1])
-    prepared = prepare_mesh(mesh, normals="angle")
+    smoothed = with_normals(mesh, normals="angle")
     # every normal points away from its own box's centre, mirrored box included
     centres = np.array([[0, 0, 0], [10, 0, 0], [-5, 0, 0]])
-    corner = prepared.positions[prepared.faces] + prepared.center
+    corner = smoothed.positions[smoothed.faces] + smoothed.center
     part = np.argmin(np.linalg.norm(corner.mean(axis=1)[:, None] - centres, axis=2), axis=1)
     outward = corner - centres[part][:, None]
-    assert (np.einsum("fcj,fcj->fc", prepared.normals[prepared.faces], outward) > 0).all()
+    assert (np.einsum("fcj,fcj->fc", smoothed.normals[smoothed.faces], outward) > 0).all()
 
 
 def test_corrupted_shared_files_end_in_a_mesh_or_a_clear_error(tmp_path):
@@ -347,9 +348,9 @@ def test_corrupted_shared_files_end_in_a_mesh_or_a_clear_error(tmp_path):
             path = write(tmp_path, name, bytes(corrupt))
             start = time.perf_counter()
             try:
-                prepared = prepare_mesh(load_mesh(path))
-                assert np.isfinite(prepared.positions).all()
-                assert np.isfinite(prepared.normals).all()
+                smoothed = with_normals(load_mesh(path))
+                assert np.isfinite(smoothed.positions).all()
+                assert np.isfinite(smoothed.normals).all()
             except ShadelabError as exc:
                 assert str(exc).startswith(f"{path}: ") and "\n" not in str(exc)
             assert time.perf_counter() - start < 5, (name, trial)

@@ -104,10 +104,10 @@ def test_icosphere_face_counts(subdivisions, faces):
 
 
 def test_default_builtins_are_closed_and_the_plane_faces_plus_z():
-    from app.meshes import prepare_mesh
+    from app.meshes import with_normals
 
     for name in ("icosphere", "uvsphere", "torus", "cube", "cylinder", "cone"):
-        assert prepare_mesh(load_mesh(f"builtin:{name}")).watertight, name
+        assert with_normals(load_mesh(f"builtin:{name}")).watertight, name
     plane = load_mesh("builtin:plane?size=3&divisions=4")
     assert len(plane.faces) == 2 * 4 * 4
     p = plane.positions[plane.faces]
@@ -174,10 +174,10 @@ def test_icosphere_is_trimeshs_construction():
 
 
 def test_tube_is_an_open_outward_surface_and_sweeps():
-    from app.meshes import prepare_mesh
+    from app.meshes import with_normals
 
     tube = load_mesh("builtin:tube?radius=1&height=2&sections=12")
-    assert len(tube.faces) == 24 and not prepare_mesh(tube).watertight
+    assert len(tube.faces) == 24 and not with_normals(tube).watertight
     p = tube.positions[tube.faces]
     normals = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     radial = p.mean(axis=1) * [1, 1, 0]

@@ -1,4 +1,4 @@
-"""The whole pipeline, GPU (GLEngine on llvmpipe) against the reference (ReferenceEngine), issue 6.
+"""The whole pipeline, GPU (GLEngine on llvmpipe) against the reference (ReferenceEngine).
 
 Scenes: the bundled scenes, real meshes from ../shared/meshes in fitted scenes, seeded random
 triangle sets built from arrays (corners on pixel centres and edges, corners behind the eye,
@@ -10,7 +10,7 @@ What is asserted, per scene and mode:
 * every float readback (colour, depth) of both engines is finite;
 * face ids equal on every pixel, except pixels this file can explain, counted and kept few:
   'depth': the two triangles, each rasterised alone by the reference, both cover the pixel
-  with window depths within AMBIGUOUS_DEPTH (the bunny's duplicate triangles tie exactly;
+  with window depths within DEPTH_TIE (the bunny's duplicate triangles tie exactly;
   GL's float32 plane setup breaks the tie by rounding); 'clipped edge': one of the two
   triangles has a corner outside the frustum (so clipping made new, re-snapped vertices) and
   the pixel is within 1 px (8-neighbourhood) of the boundary of that triangle's own coverage.
@@ -43,14 +43,11 @@ from app.reference.raster import RasterTarget
 from app.reference.render import ReferenceEngine, clip_positions
 from app.scene import Camera, Material
 from app.shading import MODE_NAMES
+from app.tolerance import CLIPPED_EDGE_MISMATCHES, DEPTH_TIE
 from app.uniforms import frame_uniforms
-from tests.conftest import REPO, SHARED_MESHES
-from tests.helpers import array_scene, directional, point, prepared_mesh
-from tests.reference.test_raster_vs_gl import (
-    AMBIGUOUS_DEPTH,
-    MAX_CLIPPED_EDGE_MISMATCHES,
-    _within_one_pixel_of_boundary,
-)
+from tests.helpers import array_scene, directional, mesh_with_normals, point
+from tests.paths import REPO, SHARED_MESHES
+from tests.reference.raster_helpers import within_one_pixel_of_boundary
 
 pytestmark = pytest.mark.gl
 
@@ -118,9 +115,9 @@ def classify_face_mismatches(prepared, uniforms, gl_face, ref_face) -> dict[str,
     for y, x in zip(*np.nonzero(gl_face != ref_face), strict=True):
         faces = [int(f) for f in (gl_face[y, x], ref_face[y, x]) if f >= 0]
         depths = [alone(f)[y, x] for f in faces]
-        if len(faces) == 2 and abs(depths[0] - depths[1]) < AMBIGUOUS_DEPTH:
+        if len(faces) == 2 and abs(depths[0] - depths[1]) < DEPTH_TIE:
             kinds["depth"] += 1
-        elif any(clipped(f) and _within_one_pixel_of_boundary(np.isfinite(alone(f)), x, y)
+        elif any(clipped(f) and within_one_pixel_of_boundary(np.isfinite(alone(f)), x, y)
                  for f in faces):
             kinds["clipped edge"] += 1
         else:
@@ -148,7 +145,7 @@ def check_pipeline(gl_engine, prepared, mode, size, *, clipped=False, min_covere
     kinds = classify_face_mismatches(prepared, uniforms, gl.face, ref.face)
     assert kinds["unexplained"] == 0, kinds
     assert kinds["depth"] <= max(3, 0.01 * covered), kinds
-    assert kinds["clipped edge"] <= (MAX_CLIPPED_EDGE_MISMATCHES if clipped else 0), kinds
+    assert kinds["clipped edge"] <= (CLIPPED_EDGE_MISMATCHES if clipped else 0), kinds
 
     # GL's 8-bit output is its float output converted (fact 11): so every 8-bit difference
     # comes from float values on either side of a rounding boundary.
@@ -275,7 +272,7 @@ def random_soup(name, seed, size=RANDOM_SIZE, lights=LIGHTS, **scene_args):
     rng = np.random.default_rng(seed)
     positions = build(rng, count, size)
     normals = rng.normal(size=positions.shape) * 0.5 + [0.0, 0.0, 1.0]
-    mesh = prepared_mesh(positions, np.arange(len(positions)).reshape(-1, 3), normals,
+    mesh = mesh_with_normals(positions, np.arange(len(positions)).reshape(-1, 3), normals,
                          name=f"random {name}")
     prepared = array_scene([(mesh, SHINY)], lights=lights, camera=EYE_CAMERA, size=size,
                            ambient=(1.0, 1.0, 1.0), **scene_args)

@@ -1,4 +1,4 @@
-"""The reference rasteriser against hand-computed cases (issue 6; gl-conformance.md §1, §5).
+"""The reference rasteriser against hand-computed cases (docs/llvmpipe.md).
 
 Targets are 16x16 (or 64x64): power-of-two viewports with dyadic window coordinates and
 power-of-two w make the clip -> window transform exact, so every tie below is a real tie.
@@ -10,20 +10,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from app.depth import DEPTH_MAX, quantize_depth
 from app.reference.clip import assemble
 from app.reference.coverage import covered_pixels, triangle_setup
-from app.reference.raster import DEPTH_MAX, RasterTarget, quantize_depth
-
-SIZE = 16
-
-
-def clip_at(window_xy, z_ndc=0.0, w=1.0, size=SIZE):
-    """gl_Position (N,4) float32 whose window position is `window_xy` (exact when dyadic)."""
-    xy = np.asarray(window_xy, np.float64)
-    ndc = xy / size * 2 - 1
-    z = np.broadcast_to(np.asarray(z_ndc, np.float64), len(xy))
-    w = np.broadcast_to(np.asarray(w, np.float64), len(xy))
-    return np.c_[ndc * w[:, None], z * w, w].astype(np.float32)
+from app.reference.raster import RasterTarget
+from app.tolerance import ATTRIBUTE_ABS
+from tests.reference.raster_helpers import FLOAT_COLLINEAR, SIZE, clip_at
 
 
 def coverage(window_xy, faces=((0, 1, 2),), size=SIZE, **draw_args):
@@ -133,9 +125,6 @@ def test_sliver_that_snaps_to_zero_area_has_no_fragments():
     assert pixels(frags) == box(range(2, 12), [2])
 
 
-FLOAT_COLLINEAR = [(2.5, 2.5), (3.5, 2.5 + 2 / 1024), (4.5, 2.5 + 4 / 1024)]
-
-
 def test_triangle_with_zero_float_area_draws_nothing_although_its_snapped_area_is_not():
     # Exactly collinear in float; snapped, the middle corner's y (0.5 subpixel) rounds to 0
     # and the last one's (1.0) to 1: area 256 subpixels^2, and pixel (2, 2) sits on a winning
@@ -230,7 +219,7 @@ def test_perspective_correct_interpolation_on_a_grazing_plane():
     l2 = (e1[:, 0] * p[:, 1] - e1[:, 1] * p[:, 0]) / area
     affine = (np.c_[1 - l1 - l2, l1, l2] * v[faces[frags.face], 0]).sum(axis=1)
 
-    tolerance = 2e-4  # issue 6 / notes §5.8
+    tolerance = ATTRIBUTE_ABS  # docs/llvmpipe.md#attribute-interpolation
     assert np.abs(frags.smooth["v"][:, 0] - exact).max() <= tolerance
     assert np.abs(affine - exact).max() > tolerance  # the check detects the affine bug
     assert np.abs(affine - exact).max() > 0.3
@@ -259,7 +248,8 @@ def test_within_one_draw_the_first_of_equal_depths_wins():
 
 
 def test_depth_is_quantised_to_24_bits_before_the_test():
-    assert abs(quantize_depth(0.00049999356) / DEPTH_MAX - 0.0004999638) < 1e-10  # notes §1.5
+    # the value measured on llvmpipe (docs/llvmpipe.md#depth)
+    assert abs(quantize_depth(0.00049999356) / DEPTH_MAX - 0.0004999638) < 1e-10
     # Window z in [0.25, 0.5) is a float32 multiple of 2^-25: half a 24-bit step. Around
     # 0.3, j*2^-25 rounds to round(j/2 - 0.3), so j = 2m+1 and j = 2m share the value m
     # while j = 2m-1 is one step nearer.

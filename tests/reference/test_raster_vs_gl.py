@@ -1,28 +1,15 @@
-"""The reference rasteriser against llvmpipe through a minimal moderngl program (issue 6).
+"""The reference rasteriser against llvmpipe through a minimal moderngl program.
 
 The program passes gl_Position and two vec4 varyings (smooth, flat) through and writes
 gl_PrimitiveID + offset, gl_FrontFacing, the varyings and gl_FragCoord to float32 / int32
 targets. Scenes are seeded random triangle sets, each drawn in two draw calls (the second
 with a face offset) so that the depth test also works across draws.
 
-Tolerances, derived from llvmpipe's arithmetic (gl-conformance.md §1.4) and stated once:
-
-* Varyings, |a| <= 1, w in [0.2, 5]: llvmpipe evaluates plane(a/w) / plane(1/w), each plane
-  in float32 as a0 + dadx*x + dady*y with a0 referred to the framebuffer origin. |a/w| and
-  1/w are <= 5; a triangle a few pixels wide has gradients up to ~1 per pixel, so the terms
-  reach ~5 + 1*(x + y) <= 120 on these targets, where half the float32 spacing is 3.8e-6. Four
-  roundings (a0, two products, the sums) give <= 1.5e-5 per plane; dividing by 1/w >= 0.2
-  multiplies by <= 5 and the numerator's and denominator's errors add: <= 1.5e-4. The
-  project's policy (notes §3), 2e-4 + 1e-5*|a|, is that bound rounded up; the notes measured
-  1.1e-4. The reference is float64 from the same float32 inputs: its own error is ~1e-12.
-* 1/w (gl_FragCoord.w): the denominator plane alone, <= 1.5e-5 over 1/w >= 0.2: 1e-4 relative.
-* Window z (gl_FragCoord.z and the 24-bit depth buffer): the same four roundings of terms
-  <= 1 + 1*(x + y) give <= 1.5e-5; the notes' policy is 2e-5 (measured 5.2e-6).
-* A depth-test decision can differ only where the two nearest surfaces are closer than both
-  their errors together, 2 * 2e-5: such pixels are masked (counted, and kept few).
-* Slivers: gradients grow like 1/area (llvmpipe's float32 setup then errs by up to 2e-3 on
-  the slivers here, measured), so their varyings and depth have no useful bound; their
-  coverage, face ids, facing and flat values are exact and are asserted.
+The tolerances are app/tolerance.py's, derived from llvmpipe's arithmetic in
+docs/llvmpipe.md#attribute-interpolation: varyings ATTRIBUTE_ABS + ATTRIBUTE_REL·|a|, 1/w
+INV_W_REL, window depth DEPTH_ABS; depth-test decisions closer than DEPTH_TIE are ties
+(counted, and kept few); slivers' varyings and depth have no useful bound, but their coverage,
+face ids, facing and flat values are exact and are asserted.
 """
 
 from __future__ import annotations
@@ -36,16 +23,24 @@ from app.reference.clip import project
 from app.reference.coverage import snap
 from app.reference.raster import RasterTarget
 from app.reference.vertex import mat_vec_f32
+from app.tolerance import (
+    ATTRIBUTE_ABS,
+    ATTRIBUTE_REL,
+    CLIPPED_EDGE_MISMATCHES,
+    DEPTH_ABS,
+    DEPTH_TIE,
+    INV_W_REL,
+)
 from app.transforms import look_at, perspective
-from tests.reference.test_raster import FLOAT_COLLINEAR, SIZE, clip_at
+from tests.reference.raster_helpers import (
+    FLOAT_COLLINEAR,
+    SIZE,
+    clip_at,
+    within_one_pixel_of_boundary,
+)
 
 pytestmark = pytest.mark.gl
 
-VARYING_ABS, VARYING_REL = 2e-4, 1e-5
-INV_W_REL = 1e-4
-DEPTH_TOL = 2e-5
-AMBIGUOUS_DEPTH = 2 * DEPTH_TOL
-MAX_CLIPPED_EDGE_MISMATCHES = 5  # "a handful", issue 6
 SECOND_DRAW_OFFSET = 1 << 20  # above any face count here: ids of the two draws stay apart
 
 VERTEX_SHADER = """
@@ -263,23 +258,11 @@ def _triangle_of(face_id, half):
     return face_id if face_id < SECOND_DRAW_OFFSET else half + face_id - SECOND_DRAW_OFFSET
 
 
-def _within_one_pixel_of_boundary(coverage: np.ndarray, x: int, y: int) -> bool:
-    """Whether (x, y) is within 1 px (8-neighbourhood) of a pixel on the coverage boundary."""
-    padded = np.pad(coverage, 2)
-    window = padded[y:y + 5, x:x + 5]  # (x, y) +- 2: the 3x3 block around it and its rim
-    for dy in range(3):
-        for dx in range(3):
-            block = window[dy:dy + 3, dx:dx + 3]
-            if block[1, 1] and not block.all():  # a covered pixel with an uncovered neighbour
-                return True
-    return False
-
-
 def _explain_mismatches(scene, faces, cull, gl_face, ref_face):
     """Classify each pixel whose face ids differ: 'depth', 'clipped edge' or 'unexplained'.
 
     'depth': both triangles, each drawn alone by the reference, cover the pixel with window
-    depths closer than AMBIGUOUS_DEPTH. 'clipped edge': one of them is clipped and the pixel
+    depths closer than DEPTH_TIE. 'clipped edge': one of them is clipped and the pixel
     lies within 1 px of the boundary of its own coverage.
     """
     half = len(faces) // 2
@@ -301,10 +284,10 @@ def _explain_mismatches(scene, faces, cull, gl_face, ref_face):
         triangles = [_triangle_of(int(f), half) for f in (gl_face[y, x], ref_face[y, x])
                      if f >= 0]
         depths = [alone(t)[y, x] for t in triangles]
-        if len(triangles) == 2 and abs(depths[0] - depths[1]) < AMBIGUOUS_DEPTH:
+        if len(triangles) == 2 and abs(depths[0] - depths[1]) < DEPTH_TIE:
             kinds["depth"] += 1
         elif any(outside[faces[t]].any() and
-                 _within_one_pixel_of_boundary(np.isfinite(alone(t)), x, y) for t in triangles):
+                 within_one_pixel_of_boundary(np.isfinite(alone(t)), x, y) for t in triangles):
             kinds["clipped edge"] += 1
         else:
             kinds["unexplained"] += 1
@@ -330,21 +313,21 @@ def _compare(ctx, scene, cull=None, seed=0, faces=None, smooth=None):
     kinds = _explain_mismatches(scene, faces, cull, gl["face"], target.face)
     assert kinds["unexplained"] == 0, kinds
     assert kinds["depth"] <= max(3, 0.01 * covered.sum()), kinds  # masked, but few
-    assert kinds["clipped edge"] <= (MAX_CLIPPED_EDGE_MISMATCHES if scene.clipped else 0), kinds
+    assert kinds["clipped edge"] <= (CLIPPED_EDGE_MISMATCHES if scene.clipped else 0), kinds
 
     agree = covered & (gl["face"] == target.face)
     assert np.array_equal(gl["front"][agree], ref["front"][agree])
     assert np.array_equal(gl["flat"][agree], ref["flat"][agree].astype(np.float32))
     if not scene.sliver:
         smooth_err = np.abs(gl["smooth"][agree] - ref["smooth"][agree])
-        assert (smooth_err <= VARYING_ABS + VARYING_REL * np.abs(ref["smooth"][agree])).all(), \
+        assert (smooth_err <= ATTRIBUTE_ABS + ATTRIBUTE_REL * np.abs(ref["smooth"][agree])).all(), \
             f"varying error {smooth_err.max():.2e}"
         inv_w_err = np.abs(gl["coord"][..., 3][agree] / ref["inv_w"][agree] - 1)
         assert inv_w_err.max() <= INV_W_REL, f"1/w relative error {inv_w_err.max():.2e}"
         z_err = np.abs(gl["coord"][..., 2][agree] - ref["z"][agree])
-        assert z_err.max() <= DEPTH_TOL, f"gl_FragCoord.z error {z_err.max():.2e}"
+        assert z_err.max() <= DEPTH_ABS, f"gl_FragCoord.z error {z_err.max():.2e}"
         buffer_err = np.abs(gl["depth"][agree] - target.depth[agree])
-        assert buffer_err.max() <= DEPTH_TOL, f"depth buffer error {buffer_err.max():.2e}"
+        assert buffer_err.max() <= DEPTH_ABS, f"depth buffer error {buffer_err.max():.2e}"
     return agree.sum()
 
 
@@ -364,7 +347,8 @@ def test_culling_matches_llvmpipe(llvmpipe, cull):
 
 
 def test_coplanar_redraw_loses_as_on_llvmpipe(llvmpipe):
-    # GL_LESS, set explicitly: an identical second draw changes nothing (notes §5.9).
+    # GL_LESS, set explicitly: an identical second draw changes nothing
+    # (docs/llvmpipe.md#depth).
     scene = random_scene(np.random.default_rng(31), 30)
     faces = np.arange(len(scene.clip)).reshape(-1, 3)
     zeros = np.zeros((len(scene.clip), 4), np.float32)

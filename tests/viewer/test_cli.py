@@ -1,4 +1,4 @@
-"""`shadelab view` from the command line (issue 5): no display, bad input, a headless run, and
+"""`shadelab view` from the command line: no display, bad input, a headless run, and
 window code kept off the headless paths."""
 
 from __future__ import annotations

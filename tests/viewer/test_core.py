@@ -1,4 +1,4 @@
-"""The viewer's core on the headless context (issue 5): what a window would show, without one.
+"""The viewer's core on the headless context: what a window would show, without one.
 
 Screenshots against `shadelab render`, the comparison view, MSAA, unique names, failures
 shown in the HUD, 0 x 0 sizes, bad dropped meshes, the wireframe's depth offset, live crease

@@ -1,4 +1,4 @@
-"""Back-face skipping in the viewer (issue 5 frame-time target): only where no pixel changes."""
+"""Back-face skipping in the viewer (a frame-time saving): only where no pixel changes."""
 
 from __future__ import annotations
 
@@ -10,25 +10,25 @@ import pytest
 from app import api
 from app.gpu.offscreen import OffscreenTarget
 from app.gpu.renderer import Renderer
-from app.meshes import load_mesh, prepare_mesh
+from app.meshes import load_mesh, with_normals
 from app.uniforms import frame_uniforms
 from app.viewer.cull import beyond_near_plane, closed_outward
 from app.viewer.orbit import ORBIT_DEGREES_PER_PIXEL, OrbitCamera
 
 
-def prepared_mesh(spec, crease_angle=30.0):
-    return prepare_mesh(load_mesh(spec), normals="angle", crease_angle=crease_angle)
+def mesh_with_normals(spec, crease_angle=30.0):
+    return with_normals(load_mesh(spec), normals="angle", crease_angle=crease_angle)
 
 
 @pytest.mark.parametrize("spec", ["builtin:icosphere?subdivisions=2", "builtin:cube",
                                   "builtin:torus", "builtin:cylinder"])
 def test_closed_builtins_are_closed_and_outward(spec):
-    assert closed_outward(prepared_mesh(spec))  # the cube is crease-split: welded back
+    assert closed_outward(mesh_with_normals(spec))  # the cube is crease-split: welded back
 
 
 def test_open_inside_out_or_inconsistent_meshes_are_not():
-    assert not closed_outward(prepared_mesh("builtin:plane"))
-    sphere = prepared_mesh("builtin:icosphere?subdivisions=2")
+    assert not closed_outward(mesh_with_normals("builtin:plane"))
+    sphere = mesh_with_normals("builtin:icosphere?subdivisions=2")
     inside_out = replace(sphere, faces=np.ascontiguousarray(sphere.faces[:, ::-1]))
     assert not closed_outward(inside_out)
     one_flipped = sphere.faces.copy()

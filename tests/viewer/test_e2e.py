@@ -1,4 +1,4 @@
-"""The viewer in a real window (issue 5): Xvfb, `shadelab view`, driven by xdotool.
+"""The viewer in a real window: Xvfb, `shadelab view`, driven by xdotool.
 
 Keys 1, 2, 3, C, W and S are sent to the window, and it is resized; the screenshots must
 exist, differ where the mode differs, and equal `shadelab render` of the same scene, mode and

@@ -1,4 +1,4 @@
-"""The window shell's event handlers with synthesised events (issue 5).
+"""The window shell's event handlers with synthesised events.
 
 moderngl-window's headless window delivers no events and its Keys constants are all equal,
 so the handlers are called directly, with our own key values. It runs in a subprocess: the

@@ -1,4 +1,4 @@
-"""The key map as data (issue 5): every key of the issue bound once, modes from the MODES table."""
+"""The key map as data: every key bound once, the mode keys from the MODES table."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""OrbitCamera: a pure object (issue 5): home pose exact, orbit/zoom/pan arithmetic, pitch clamp."""
+"""OrbitCamera: a pure object: home pose exact, orbit/zoom/pan arithmetic, pitch clamp."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from app.scene import Camera, check_camera
+from app.camera_checks import check_camera
+from app.scene import Camera
 from app.transforms import look_at, perspective
 from app.viewer.orbit import ORBIT_DEGREES_PER_PIXEL, PITCH_LIMIT, ZOOM_FACTOR_PER_STEP, OrbitCamera
 

@@ -1,4 +1,4 @@
-"""Viewer parts without GL (issue 5): frame timing sources, screenshot naming, HUD text."""
+"""Viewer parts without GL: frame timing sources, screenshot naming, HUD text."""
 
 from __future__ import annotations
 
@@ -10,9 +10,10 @@ import pytest
 from PIL import Image
 
 from app.errors import ShadelabError
+from app.gpu.drivers import is_software
 from app.viewer.hud import frame_time_line, listed
 from app.viewer.shot import save_new_png, screenshot_stem
-from app.viewer.timing import FrameTimer, timer_queries_meaningful
+from app.viewer.timing import FrameTimer
 
 
 class FakeQuery:
@@ -45,11 +46,15 @@ class FakeContext:
 @pytest.mark.parametrize(("renderer", "meaningful"), [
     ("llvmpipe (LLVM 15.0.6, 256 bits) (4.5 (Core Profile) Mesa 22.3.6)", False),
     ("softpipe (3.3 (Core Profile) Mesa 22.3.6)", False),
+    ("lavapipe (LLVM 15.0.6, 256 bits)", False),
+    ("SwiftShader Device (LLVM 10.0.0)", False),
+    ("Apple Software Renderer", False),
     ("NVIDIA H100/PCIe/SSE2 (4.6.0 NVIDIA 550.54)", True),
     ("AMD Radeon RX 7900 (radeonsi, navi31) (4.6 Mesa 24.0)", True),
 ])
 def test_timer_queries_only_where_the_driver_gives_real_numbers(renderer, meaningful):
-    assert timer_queries_meaningful(renderer) is meaningful
+    """One list for the HUD and the bench: app/gpu/drivers.py."""
+    assert is_software(renderer) is not meaningful
 
 
 def test_wall_clock_timing_finishes_the_draw():

@@ -1,4 +1,4 @@
-"""The viewer's state machine driven by synthesised actions (issue 5): no window, no GL."""
+"""The viewer's state machine driven by synthesised actions: no window, no GL."""
 
 from __future__ import annotations
 
@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from app.limits import MAX_SHININESS
 from app.prepared import MeshCache, prepare_scene
-from app.scene import MAX_SHININESS, Camera, Light, Material, Scene, SceneObject
+from app.scene import Camera, Light, Material, Scene, SceneObject
 from app.shading import MODE_NAMES, TERM_VIEWS
 from app.viewer.state import LIGHT_ORBIT_DEGREES_PER_SECOND, Effect, ViewerState, prune, restage
 
@@ -68,6 +69,20 @@ def test_toggles_flip_and_need_no_rework(action, attribute):
     s.apply(action)
     assert getattr(s, attribute) is before
     assert s.scene is scene_before
+
+
+@pytest.mark.parametrize(("action", "attribute"), [
+    ("compare", "compare"), ("wireframe", "wireframe"), ("normals", "show_normals"),
+    ("light_orbit", "light_orbit"), ("pause", "paused")])
+def test_the_panel_sets_toggles_and_term_views_through_methods(action, attribute):
+    s = state()
+    assert s.set_toggle(action, True) is Effect.NONE and getattr(s, attribute) is True
+    assert s.set_toggle(action, False) is Effect.NONE and getattr(s, attribute) is False
+    assert s.set_term_view("specular") is Effect.NONE and s.term_view == "specular"
+    with pytest.raises(ValueError):
+        s.set_toggle("two_sided", True)  # a scene edit, not a display toggle
+    with pytest.raises(ValueError):
+        s.set_term_view("sepia")
 
 
 def test_term_view_cycles_through_every_view():
@@ -185,13 +200,13 @@ def test_prune_keeps_only_what_the_scene_uses():
     for _ in range(4):  # sweep the crease angle: each angle is a new prepared mesh
         s.apply("crease_up")
         prepare_scene(s.scene, cache)
-    assert len(cache.prepared) == 4
+    assert len(cache.laid_out) == 4
     prune(cache, s.scene)
-    assert list(cache.prepared) == [(CUBE, "file", 50.0)]
+    assert list(cache.laid_out) == [(CUBE, "file", 50.0)]
     assert list(cache.loaded) == [CUBE]
     s.scene = Scene(camera=s.scene.camera, objects=(SceneObject(mesh="builtin:plane"),))
     prune(cache, s.scene)
-    assert not cache.prepared and not cache.loaded
+    assert not cache.laid_out and not cache.loaded
 
 
 def test_shininess_math_is_a_factor_of_1_25():

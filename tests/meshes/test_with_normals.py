@@ -1,4 +1,4 @@
-"""prepare_mesh: welding, normal weightings, crease splitting, file normals, recentring.
+"""with_normals: welding, normal weightings, crease splitting, file normals, recentring.
 
 The vectorised code is checked against a plain, loop-per-face statement of the same rules
 (union-find over corners), on random meshes with creases, boundaries, flipped faces,
@@ -12,7 +12,7 @@ import pytest
 import trimesh
 
 from app.errors import ShadelabError
-from app.meshes import load_mesh, mesh_from_arrays, prepare_mesh
+from app.meshes import load_mesh, mesh_from_arrays, with_normals
 
 
 def face_normals_of(positions, faces):
@@ -91,21 +91,21 @@ def random_mesh(seed: int):
 
 def assert_matches_reference(positions, faces, weighting, crease):
     mesh = mesh_from_arrays(positions, faces)
-    prepared = prepare_mesh(mesh, normals=weighting, crease_angle=crease)
+    smoothed = with_normals(mesh, normals=weighting, crease_angle=crease)
     keys, expected = reference_normals(mesh.positions, mesh.faces, weighting, crease)
-    corner_vertex = prepared.faces.ravel()
+    corner_vertex = smoothed.faces.ravel()
     # the same partition of corners into vertices
     pairs = np.unique(np.stack([corner_vertex, keys], axis=1), axis=0)
     assert len(pairs) == len(np.unique(keys)) == len(np.unique(corner_vertex))
     # normals to float64 rounding of sums of a few terms
-    np.testing.assert_allclose(prepared.normals[corner_vertex], expected, atol=1e-12)
+    np.testing.assert_allclose(smoothed.normals[corner_vertex], expected, atol=1e-12)
     # (p - c) + c rounds twice: within 2 eps (|p| + |c|)
-    scale = np.abs(mesh.positions).max() + np.abs(prepared.center).max()
-    np.testing.assert_allclose(prepared.positions[corner_vertex] + prepared.center,
+    scale = np.abs(mesh.positions).max() + np.abs(smoothed.center).max()
+    np.testing.assert_allclose(smoothed.positions[corner_vertex] + smoothed.center,
                                mesh.positions[mesh.faces.ravel()], rtol=0,
                                atol=2 * np.finfo(float).eps * scale)
-    assert prepared.crease_splits == len(prepared.positions) - prepared.welded_vertices
-    assert prepared.normal_source == weighting
+    assert smoothed.crease_splits == len(smoothed.positions) - smoothed.welded_vertices
+    assert smoothed.normal_source == weighting
 
 
 @pytest.mark.parametrize("seed", range(12))
@@ -119,13 +119,13 @@ def test_normals_and_creases_match_the_loop_reference(seed, weighting, crease):
 
 def test_cube_stays_a_cube_and_crease_180_never_splits():
     cube = load_mesh("builtin:cube")
-    creased = prepare_mesh(cube)
+    creased = with_normals(cube)
     assert (len(creased.positions), creased.crease_splits, creased.welded_vertices) == (24, 16, 8)
     corner_normals = creased.normals[creased.faces]
     np.testing.assert_allclose(corner_normals,
                                np.repeat(face_normals_of(cube.positions, cube.faces)[:, None],
                                          3, axis=1), atol=1e-15)
-    smooth = prepare_mesh(cube, crease_angle=180)
+    smooth = with_normals(cube, crease_angle=180)
     assert len(smooth.positions) == 8 and smooth.crease_splits == 0
     # angle weighting: each of a corner's three squares contributes 90 degrees
     np.testing.assert_allclose(np.abs(smooth.normals), 1 / np.sqrt(3), rtol=1e-14)
@@ -133,24 +133,24 @@ def test_cube_stays_a_cube_and_crease_180_never_splits():
 
 def test_crease_zero_splits_every_non_coplanar_edge_and_no_coplanar_one():
     sphere = load_mesh("builtin:icosphere?subdivisions=2")
-    flat = prepare_mesh(sphere, normals="angle", crease_angle=0)
+    flat = with_normals(sphere, normals="angle", crease_angle=0)
     assert len(flat.positions) == 3 * len(sphere.faces)
     # a tilted plane: its computed face normals differ by rounding, which must not split it
     plane = load_mesh("builtin:plane?divisions=8")
     tilt = trimesh.transformations.rotation_matrix(0.7, [1, 2, 3])[:3, :3]
     tilted = mesh_from_arrays(plane.positions @ tilt.T + 1e3, plane.faces)
-    prepared = prepare_mesh(tilted, normals="angle", crease_angle=0)
-    assert prepared.crease_splits == 0 and len(prepared.positions) == 81
+    smoothed = with_normals(tilted, normals="angle", crease_angle=0)
+    assert smoothed.crease_splits == 0 and len(smoothed.positions) == 81
 
 
 def test_a_cone_apex_is_one_vertex_until_the_crease_angle_is_below_the_side_angle():
     cone = load_mesh("builtin:cone?sections=32")  # adjacent sides differ by ~8.4 degrees
     apex = int(np.argmax(cone.positions[:, 2]))
-    smooth = prepare_mesh(cone, crease_angle=30)
+    smooth = with_normals(cone, crease_angle=30)
     apex_vertices = np.unique(smooth.faces[(cone.faces == apex)])
     assert len(apex_vertices) == 1
     np.testing.assert_allclose(smooth.normals[apex_vertices[0]], [0, 0, 1], atol=1e-12)
-    faceted = prepare_mesh(cone, crease_angle=5)
+    faceted = with_normals(cone, crease_angle=5)
     assert len(np.unique(faceted.faces[(cone.faces == apex)])) == 32
     for prepared in (smooth, faceted):
         assert np.isfinite(prepared.normals).all()
@@ -165,10 +165,10 @@ def test_two_fans_meeting_at_one_vertex_are_split_apart():
     positions = np.vstack([tet, -tet[1:]])
     other = np.array([0, 4, 5, 6])[tet_faces][:, ::-1]  # mirrored: flip to stay outward
     mesh = mesh_from_arrays(positions, np.vstack([tet_faces, other]))
-    split = prepare_mesh(mesh, crease_angle=179)
+    split = with_normals(mesh, crease_angle=179)
     shared = np.unique(split.faces[mesh.faces == 0])
     assert len(shared) == 2
-    assert prepare_mesh(mesh, crease_angle=180).crease_splits == 0
+    assert with_normals(mesh, crease_angle=180).crease_splits == 0
     assert split.watertight
 
 
@@ -176,7 +176,7 @@ def test_welding_removes_seams_so_a_triangle_soup_shades_like_the_indexed_mesh()
     sphere = load_mesh("builtin:icosphere?subdivisions=2")
     soup_positions = sphere.positions[sphere.faces.ravel()]
     soup = mesh_from_arrays(soup_positions, np.arange(soup_positions.shape[0]).reshape(-1, 3))
-    indexed, welded = prepare_mesh(sphere), prepare_mesh(soup)
+    indexed, welded = with_normals(sphere), with_normals(soup)
     assert welded.welded_vertices == len(sphere.positions)
     assert len(welded.positions) == len(indexed.positions) and welded.watertight
     np.testing.assert_allclose(welded.normals[welded.faces], indexed.normals[indexed.faces],
@@ -188,31 +188,31 @@ def test_valid_file_normals_are_adopted_with_their_hard_edges():
     soup = cube.positions[cube.faces.ravel()]
     per_face = np.repeat(face_normals_of(cube.positions, cube.faces), 3, axis=0) * 5.0
     mesh = mesh_from_arrays(soup, np.arange(36).reshape(-1, 3), normals=per_face)
-    prepared = prepare_mesh(mesh, normals="file", crease_angle=180)  # no crease splitting
-    assert prepared.normal_source == "file" and len(prepared.positions) == 24
-    assert prepared.crease_splits == 0 and prepared.welded_vertices == 8
-    np.testing.assert_allclose(prepared.normals[prepared.faces.ravel()], per_face / 5.0,
+    smoothed = with_normals(mesh, normals="file", crease_angle=180)  # no crease splitting
+    assert smoothed.normal_source == "file" and len(smoothed.positions) == 24
+    assert smoothed.crease_splits == 0 and smoothed.welded_vertices == 8
+    np.testing.assert_allclose(smoothed.normals[smoothed.faces.ravel()], per_face / 5.0,
                                atol=1e-15)
-    computed = prepare_mesh(mesh, normals="area", crease_angle=180)
+    computed = with_normals(mesh, normals="area", crease_angle=180)
     assert computed.normal_source == "area" and len(computed.positions) == 8
 
 
 def test_bad_file_normals_are_recomputed_with_a_warning():
     sphere = load_mesh("builtin:icosphere?subdivisions=1")
-    reference = prepare_mesh(sphere, normals="angle")
+    reference = with_normals(sphere, normals="angle")
     good = np.empty_like(sphere.positions)  # per file vertex (a sphere has no creases)
     good[sphere.faces.ravel()] = reference.normals[reference.faces.ravel()]
     bad = good.copy()
     bad[:3] = 0.0
     bad[3] = np.nan
     mesh = mesh_from_arrays(sphere.positions, sphere.faces, normals=bad)
-    prepared = prepare_mesh(mesh)
-    assert prepared.normal_source == "file"
+    smoothed = with_normals(mesh)
+    assert smoothed.normal_source == "file"
     assert any("4 of 42 file normals are zero-length or not finite" in w
-               for w in prepared.warnings)
-    np.testing.assert_allclose(prepared.normals[prepared.faces], good[sphere.faces], atol=1e-15)
+               for w in smoothed.warnings)
+    np.testing.assert_allclose(smoothed.normals[smoothed.faces], good[sphere.faces], atol=1e-15)
     all_bad = mesh_from_arrays(sphere.positions, sphere.faces, normals=np.zeros((42, 3)))
-    recomputed = prepare_mesh(all_bad)
+    recomputed = with_normals(all_bad)
     assert recomputed.normal_source == "angle"
     np.testing.assert_allclose(recomputed.normals[recomputed.faces], good[sphere.faces],
                                atol=1e-15)
@@ -221,16 +221,16 @@ def test_bad_file_normals_are_recomputed_with_a_warning():
 def test_normals_that_cancel_fall_back_to_a_face_normal_never_nan():
     positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
     mesh = mesh_from_arrays(positions, [[0, 1, 2], [0, 2, 1]])  # back to back
-    prepared = prepare_mesh(mesh, normals="uniform", crease_angle=180)
-    assert np.isfinite(prepared.normals).all()
-    np.testing.assert_array_equal(prepared.normals, np.tile([0, 0, 1.0], (3, 1)))
-    assert any("cancelled" in w for w in prepared.warnings)
+    smoothed = with_normals(mesh, normals="uniform", crease_angle=180)
+    assert np.isfinite(smoothed.normals).all()
+    np.testing.assert_array_equal(smoothed.normals, np.tile([0, 0, 1.0], (3, 1)))
+    assert any("cancelled" in w for w in smoothed.warnings)
 
 
 def test_output_is_recentred_and_deterministic():
     torus = load_mesh("builtin:torus?sections=16&tube_sections=8")
     moved = mesh_from_arrays(torus.positions + [1e6, -3.0, 0.5], torus.faces)
-    first, second = prepare_mesh(moved), prepare_mesh(moved)
+    first, second = with_normals(moved), with_normals(moved)
     np.testing.assert_array_equal(first.center, [1e6, -3.0, 0.5])
     assert np.allclose(first.positions.min(axis=0), -first.positions.max(axis=0))
     for name in ("positions", "normals", "faces", "center"):
@@ -246,12 +246,12 @@ def test_output_is_recentred_and_deterministic():
 ])
 def test_bad_prepare_arguments_name_the_mesh(kwargs, message):
     with pytest.raises(ShadelabError, match=message) as caught:
-        prepare_mesh(load_mesh("builtin:cube"), **kwargs)
+        with_normals(load_mesh("builtin:cube"), **kwargs)
     assert str(caught.value).startswith("builtin:cube: ")
 
 
 def test_watertightness():
-    assert prepare_mesh(load_mesh("builtin:icosphere")).watertight
-    assert not prepare_mesh(load_mesh("builtin:plane")).watertight
+    assert with_normals(load_mesh("builtin:icosphere")).watertight
+    assert not with_normals(load_mesh("builtin:plane")).watertight
     positions, faces = random_mesh(0)
-    assert not prepare_mesh(mesh_from_arrays(positions, faces)).watertight
+    assert not with_normals(mesh_from_arrays(positions, faces)).watertight

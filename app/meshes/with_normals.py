@@ -1,22 +1,58 @@
-"""prepare_mesh's work: weld, adopt or compute normals, split creases, recentre."""
+"""with_normals: a loaded mesh welded, with vertex normals adopted or computed, creases
+split and recentred: what the layout consumes (app/layout/build.py)."""
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
 
-from app.meshes import MeshData, PreparedMesh
-from app.meshes.normals import (
-    corner_weights,
-    crease_groups,
-    edge_pairs,
-    face_geometry,
-    group_normals,
-    unit_rows,
-    weld_rows,
-)
+from app.errors import ShadelabError
+from app.meshes.mesh_data import MeshData
+from app.meshes.normals import corner_weights, face_geometry, group_normals, unit_rows
+from app.meshes.topology import crease_groups, edge_pairs, weld_rows
+from app.scene import NORMAL_SOURCES, SceneObject
 
 
-def prepared(mesh: MeshData, normals: str, crease_angle: float) -> PreparedMesh:
+@dataclass(frozen=True)
+class MeshWithNormals:
+    """Welded, normals computed, creases split, recentred: what the layout consumes."""
+
+    positions: np.ndarray  # (V, 3) float64, relative to `center`
+    normals: np.ndarray  # (V, 3) float64, unit length
+    faces: np.ndarray  # (F, 3) int64
+    center: np.ndarray  # (3,) float64 bounding-box centre in the file's coordinates
+    normal_source: str  # what was used: "file" | "angle" | "area" | "uniform"
+    welded_vertices: int  # vertex count after welding by position
+    crease_splits: int  # vertices added by crease splitting
+    watertight: bool  # every edge (of the position-welded mesh) shared by exactly two faces
+    source: MeshData
+    warnings: tuple[str, ...] = ()  # the source's warnings and any found while preparing
+
+
+def with_normals(mesh: MeshData, normals: str = SceneObject.normals,
+                 crease_angle: float = SceneObject.crease_angle) -> MeshWithNormals:
+    """Weld by position, compute or adopt normals, split creases, recentre.
+
+    normals="file" adopts the file's normals where they are valid; those vertices are not
+    crease-split (the file's own hard edges survive through the weld by position and normal).
+    Zero or non-finite file normals, and every other choice, are computed and crease-split.
+    """
+    if normals not in NORMAL_SOURCES:
+        raise ShadelabError(f"normals must be one of {', '.join(NORMAL_SOURCES)}, "
+                            f"got {normals!r}", mesh.name)
+    try:
+        crease = float(crease_angle)
+    except (TypeError, ValueError):
+        crease = math.nan
+    if not 0.0 <= crease <= 180.0:
+        raise ShadelabError(f"crease_angle must be 0..180 degrees, got {crease_angle!r}",
+                            mesh.name)
+    return _with_normals(mesh, normals, crease)
+
+
+def _with_normals(mesh: MeshData, normals: str, crease_angle: float) -> MeshWithNormals:
     warnings = list(mesh.warnings)
     welded_id, welded_first = weld_rows(mesh.positions)
     if len(welded_first) == len(mesh.positions):  # nothing to weld (numbered in order)
@@ -61,7 +97,7 @@ def prepared(mesh: MeshData, normals: str, crease_angle: float) -> PreparedMesh:
 
     low, high = positions.min(axis=0), positions.max(axis=0)
     center = (low + high) / 2
-    return PreparedMesh(positions - center, vertex_normals, faces, center, source,
+    return MeshWithNormals(positions - center, vertex_normals, faces, center, source,
                         len(welded_first), int(splits), bool(watertight), mesh, tuple(warnings))
 
 

@@ -2,14 +2,10 @@
 
 from __future__ import annotations
 
-import os
 import sys
 
+from app.display import display_available
 from app.errors import ShadelabError
-
-
-def display_available() -> bool:
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 def demo_main(args) -> int:
@@ -22,8 +18,9 @@ def demo_main(args) -> int:
                               screenshot_dir="screenshots", mode=None)
         except ShadelabError as exc:  # a display is set but no window opens (no X server...)
             reason = f"the viewer could not start ({exc})"
-    from app.capture import render_modes, write_frames
     from app.io import check_output_path
+    from app.outputs import write_frames
+    from app.rendering import render_modes
     from app.shading import MODE_NAMES
 
     out = check_output_path(args.output, kinds=(".png",))

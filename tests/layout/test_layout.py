@@ -13,13 +13,13 @@ from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from app.errors import ShadelabError
 from app.layout import ATTRIBUTES, PROVOKING_CORNER, VERTEX_FORMAT, build_layout
-from app.meshes import MeshData, PreparedMesh
+from app.meshes import MeshData, MeshWithNormals
 
-TARGET_RATIO = 1.05  # issue 2: layout vertices <= 1.05 * max(V, F) on closed meshes
+TARGET_RATIO = 1.05  # the layout's target: vertices <= 1.05 * max(V, F) on closed meshes
 
 
-def make_prepared(positions, faces, name="arrays") -> PreparedMesh:
-    """A PreparedMesh straight from arrays; normals: normalised sums of face normals."""
+def make_prepared(positions, faces, name="arrays") -> MeshWithNormals:
+    """A MeshWithNormals straight from arrays; normals: normalised sums of face normals."""
     positions = np.asarray(positions, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     p0, p1, p2 = positions[faces[:, 0]], positions[faces[:, 1]], positions[faces[:, 2]]
@@ -29,7 +29,7 @@ def make_prepared(positions, faces, name="arrays") -> PreparedMesh:
     length = np.linalg.norm(normals, axis=1, keepdims=True)
     normals = np.where(length > 0, normals / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
     source = MeshData(positions, faces, None, name, len(positions), len(faces), 0)
-    return PreparedMesh(positions, normals, faces, np.zeros(3), "area", len(positions), 0,
+    return MeshWithNormals(positions, normals, faces, np.zeros(3), "area", len(positions), 0,
                         False, source)
 
 
@@ -50,8 +50,8 @@ def expected_face_frames(positions, faces):
     return normal, (p0 + p1 + p2) / 3.0
 
 
-def check_invariants(mesh: PreparedMesh, layout) -> None:
-    """Every property DESIGN §3 promises, checked from the outside."""
+def check_invariants(mesh: MeshWithNormals, layout) -> None:
+    """Every property the layout promises (app/layout/build.py), checked from the outside."""
     faces, positions = mesh.faces, mesh.positions
     face_count = len(faces)
     used_count = len(np.unique(faces))
@@ -107,7 +107,7 @@ def check_invariants(mesh: PreparedMesh, layout) -> None:
     assert (provokes[faces[shared]] > 0).all()
 
 
-def assert_optimal(mesh: PreparedMesh, layout) -> None:
+def assert_optimal(mesh: MeshWithNormals, layout) -> None:
     """Duplicates are exactly the triangles a maximum matching leaves without a corner."""
     best = maximum_matching_size(mesh.faces, len(mesh.positions))
     assert layout.vertex_count == len(np.unique(mesh.faces)) + len(mesh.faces) - best
@@ -225,7 +225,7 @@ def test_interleaved_follows_attributes():
 def test_bad_faces_are_shadelab_errors(faces, message):
     positions = np.eye(3)
     source = MeshData(positions, faces, None, "bad.obj", 3, len(faces), 0)
-    mesh = PreparedMesh(positions, positions, faces, np.zeros(3), "area", 3, 0, False, source)
+    mesh = MeshWithNormals(positions, positions, faces, np.zeros(3), "area", 3, 0, False, source)
     with pytest.raises(ShadelabError, match=message) as info:
         build_layout(mesh)
     assert "bad.obj" in str(info.value)
@@ -238,8 +238,8 @@ OTHER_REAL = ["fandisk.obj", "cycloidal.ply", "teapot.obj", "suzanne.obj", "Spid
 
 
 def load_real(shared_meshes, name):
-    """(PreparedMesh, watertight) welded by position across UV and normal seams, as
-    prepare_mesh welds (Spot is closed only once its UV seams are merged)."""
+    """(MeshWithNormals, watertight) welded by position across UV and normal seams, as
+    with_normals welds (Spot is closed only once its UV seams are merged)."""
     shape = trimesh.load(shared_meshes / name, force="mesh")
     shape.merge_vertices(merge_tex=True, merge_norm=True)
     return make_prepared(shape.vertices, shape.faces, name), shape.is_watertight
@@ -263,12 +263,12 @@ def test_real_mesh_meets_the_target(shared_meshes, name):
         assert layout.vertex_count == minimum
 
 
-# --- through app.meshes: load_mesh -> prepare_mesh (weld, normals, creases) -> layout ---------
+# --- through app.meshes: load_mesh -> with_normals (weld, normals, creases) -> layout ---------
 
-def prepared_through_app(spec, **options) -> PreparedMesh:
-    from app.meshes import load_mesh, prepare_mesh
+def prepared_through_app(spec, **options) -> MeshWithNormals:
+    from app.meshes import load_mesh, with_normals
 
-    return prepare_mesh(load_mesh(spec), **options)
+    return with_normals(load_mesh(spec), **options)
 
 
 APP_BUILTINS = ["builtin:icosphere", "builtin:torus", "builtin:cube", "builtin:uvsphere",

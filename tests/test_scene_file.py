@@ -1,14 +1,18 @@
-"""Scene files: every key validated (type, range, unknown keys); bad ones fail cleanly (issue 2)."""
+"""Scene files (app/scene_file.py): every key validated (type, range, unknown keys); bad ones
+fail cleanly; a key left out takes its dataclass field's default."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
 
+from app import scene as scene_classes
 from app.errors import ShadelabError
 from app.resources import scenes_dir
-from app.scene import load_scene, parse_scene
+from app.scene import Camera, Light, Material, RenderSettings, Scene, SceneObject
+from app.scene_file import load_scene, parse_scene
 from tests.cli_util import assert_clean_error, run_cli
 
 GOOD = """
@@ -149,7 +153,37 @@ def test_the_mesh_cache_keeps_at_most_its_limit_most_recent_first():
 
     cache = MeshCache(limit=2)
     for sections in (3, 4, 5, 4):
-        cache.prepare(f"builtin:cone?sections={sections}", "file", 30.0)
-    assert [key[0] for key in cache.prepared] == ["builtin:cone?sections=5",
+        cache.mesh_and_layout(f"builtin:cone?sections={sections}", "file", 30.0)
+    assert [key[0] for key in cache.laid_out] == ["builtin:cone?sections=5",
                                                  "builtin:cone?sections=4"]
     assert sorted(cache.loaded) == ["builtin:cone?sections=4", "builtin:cone?sections=5"]
+
+
+MINIMAL = {"camera": {"eye": [0, 1, 4]}, "light": [{"kind": "point", "position": [1, 2, 3]}],
+           "object": [{"mesh": "builtin:cube"}]}
+
+
+def test_keys_left_out_take_the_dataclass_defaults():
+    scene = parse_scene(MINIMAL)
+    assert scene == Scene(camera=Camera(eye=(0.0, 1.0, 4.0)),
+                          objects=(SceneObject(mesh="builtin:cube"),),
+                          lights=(Light(kind="point", position=(1.0, 2.0, 3.0)),))
+    assert scene.render == RenderSettings() and scene.objects[0].material == Material()
+
+
+@pytest.mark.parametrize(("cls", "name", "value", "read"), [
+    ("Camera", "fov_y", 33.0, lambda s: s.camera.fov_y),
+    ("Material", "shininess", 77.0, lambda s: s.objects[0].material.shininess),
+    ("SceneObject", "crease_angle", 12.0, lambda s: s.objects[0].crease_angle),
+    ("Light", "diffuse", (0.25, 0.5, 0.75), lambda s: s.lights[0].diffuse),
+    ("Scene", "ambient", (0.3, 0.3, 0.3), lambda s: s.ambient),
+    ("RenderSettings", "size", (320, 200), lambda s: s.render.size),
+])
+def test_the_reader_repeats_no_default_of_its_own(monkeypatch, cls, name, value, read):
+    """Changing a dataclass field's default changes what a file without the key reads."""
+    field = getattr(scene_classes, cls).__dataclass_fields__[name]
+    if field.default_factory is not dataclasses.MISSING:
+        monkeypatch.setattr(field, "default_factory", lambda: value)
+    else:
+        monkeypatch.setattr(field, "default", value)
+    assert read(parse_scene(MINIMAL)) == value

@@ -1,0 +1,16 @@
+"""The bounds shadelab accepts, each stated once: images, scene values, lights, meshes."""
+
+from __future__ import annotations
+
+MAX_IMAGE_SIDE = 8192  # pixels per side of a rendered image or window
+MAX_SCENE_COORD = 1e8  # |scene coordinate| (positions, translations, builtin sizes):
+#                        float32 products of such values stay finite
+MAX_INTENSITY = 1e6  # light intensities, material coefficients, background
+MAX_SHININESS = 1e6  # the specular exponent
+MAX_ROTATE_DEGREES = 1e6  # |rotation angle|: radians(1e6) keeps cos/sin accurate enough
+MIN_SCALE = 1e-12  # |scale component|: a zero scale has no normals
+MIN_FOV_Y = 1e-3  # degrees: narrower, 1/tan(fov/2) heads for float32 overflow (1e-300: inf)
+MAX_LIGHTS = 8  # per kind; also the general (benchmark baseline) program's array size
+MAX_MESH_FACES = 20_000_000  # triangles in one mesh (after instancing and triangulating)
+MAX_MESH_VERTICES = 3 * MAX_MESH_FACES  # as many as a triangle soup of that size has
+MAX_MESH_COORD = 1e18  # |coordinate| in a mesh file: float32 squared lengths stay finite

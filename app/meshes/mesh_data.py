@@ -1,0 +1,122 @@
+"""MeshData: a loaded triangle mesh, validated. Every loader (files, builtins, arrays) ends
+in `mesh_from_arrays`'s checks: finite coordinates, indices in range, at least one triangle
+of non-zero area (zero-area ones are dropped, counted and reported)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.errors import ShadelabError
+from app.limits import MAX_MESH_COORD, MAX_MESH_FACES, MAX_MESH_VERTICES
+from app.meshes.normals import triangle_vectors
+
+# A face is degenerate when |e1 x e2| <= this * |e1| |e2| (sin of its angle at rounding level).
+ZERO_AREA_SINE = 8 * np.finfo(np.float64).eps
+
+
+@dataclass(frozen=True)
+class MeshData:
+    """A loaded, validated triangle mesh, before welding and normal computation."""
+
+    positions: np.ndarray  # (V, 3) float64, all finite
+    faces: np.ndarray  # (F, 3) int64, indices in range, every face of non-zero area
+    normals: np.ndarray | None  # (V, 3) float64 per-vertex normals from the file, or None
+    name: str  # the spec it came from, for messages
+    file_vertices: int  # vertex count as loaded, before anything was dropped
+    file_faces: int  # triangle count as loaded (after triangulating polygons)
+    dropped_faces: int  # zero-area triangles removed
+    warnings: tuple[str, ...] = ()
+
+
+def mesh_from_arrays(positions, faces, normals=None, name: str = "arrays") -> MeshData:
+    """Validate raw arrays (the path every loader ends in); raises ShadelabError."""
+    return validated(positions, faces, normals, name, ())
+
+
+def validated(positions, faces, normals, name: str, warnings) -> MeshData:
+    """MeshData from raw arrays and the loader's warnings, or a ShadelabError naming `name`."""
+    warnings = list(warnings)
+    positions = _positions(positions, name)
+    faces = _faces(faces, len(positions), name)
+    normals = _file_normals(normals, positions.shape, warnings)
+    file_vertices, file_faces = len(positions), len(faces)
+    solid = _nonzero_area(positions, faces)
+    dropped = int((~solid).sum())
+    if not solid.any():
+        raise ShadelabError(f"all {file_faces} triangles have zero area (total area 0): "
+                            "nothing to draw", name)
+    if dropped:
+        faces = faces[solid]
+        warnings.append(f"dropped {dropped} zero-area triangles of {file_faces}")
+    used = np.zeros(len(positions), dtype=bool)
+    used[faces] = True
+    if not used.all():  # drop vertices no face refers to (keeping their order)
+        new_index = np.cumsum(used) - 1
+        faces, positions = np.take(new_index, faces), positions[used]
+        normals = None if normals is None else normals[used]
+    return MeshData(positions, faces, normals, name, file_vertices, file_faces, dropped,
+                    tuple(warnings))
+
+
+def _numeric(values, what: str, name: str) -> np.ndarray:
+    try:
+        array = np.asarray(values)
+    except (ValueError, TypeError) as exc:
+        raise ShadelabError(f"{what} are not an array: {exc}", name) from None
+    if array.dtype.kind not in "iuf":
+        raise ShadelabError(f"{what} must be numbers, got dtype {array.dtype}", name)
+    if array.ndim != 2 or array.shape[1] != 3 or len(array) == 0:
+        raise ShadelabError(f"{what} must be a non-empty (N, 3) array, got shape {array.shape}",
+                            name)
+    # checked before any conversion allocates: an array view can claim a billion rows
+    limit = MAX_MESH_FACES if what == "faces" else MAX_MESH_VERTICES
+    if len(array) > limit:
+        raise ShadelabError(f"{len(array)} {what}: more than shadelab's limit of {limit}", name)
+    return array
+
+
+def _positions(values, name: str) -> np.ndarray:
+    positions = _numeric(values, "vertex positions", name).astype(np.float64)
+    bad = ~np.isfinite(positions).all(axis=1)
+    if bad.any():
+        raise ShadelabError(f"{int(bad.sum())} of {len(positions)} vertices have non-finite "
+                            f"coordinates (NaN or infinity), the first is vertex "
+                            f"{int(np.argmax(bad))}", name)
+    largest = float(np.abs(positions).max())
+    if largest > MAX_MESH_COORD:
+        raise ShadelabError(f"a coordinate is {largest:.3g}; shadelab accepts at most "
+                            f"{MAX_MESH_COORD:.0e} in magnitude", name)
+    return positions
+
+
+def _faces(values, vertex_count: int, name: str) -> np.ndarray:
+    faces = _numeric(values, "faces", name)
+    if faces.dtype.kind == "f":
+        if not (np.isfinite(faces).all() and (faces == np.round(faces)).all()):
+            raise ShadelabError("face indices must be whole numbers", name)
+    low, high = faces.min(), faces.max()
+    if low < 0 or high >= vertex_count:
+        outside = int(((faces < 0) | (faces >= vertex_count)).any(axis=1).sum())
+        raise ShadelabError(f"{outside} faces refer to vertices outside 0..{vertex_count - 1} "
+                            f"(indices run from {low:g} to {high:g})", name)
+    return faces.astype(np.int64)
+
+
+def _file_normals(values, shape, warnings: list[str]) -> np.ndarray | None:
+    if values is None:
+        return None
+    normals = np.asarray(values)
+    if normals.shape != shape or normals.dtype.kind not in "iuf":
+        warnings.append(f"ignored file normals of shape {normals.shape} "
+                        f"(expected one per vertex, {shape})")
+        return None
+    return normals.astype(np.float64)
+
+
+def _nonzero_area(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Faces whose area is non-zero beyond rounding: |e1 x e2| > ZERO_AREA_SINE |e1| |e2|."""
+    cross, aa, bb, _ = triangle_vectors(positions, faces)
+    double_area = np.sqrt(np.einsum("ij,ij->i", cross, cross))
+    return (double_area > ZERO_AREA_SINE * np.sqrt(aa * bb)) & (double_area > 0)

@@ -1,0 +1,66 @@
+"""Frames to one output file: a PNG (a single image or the labelled triptych), an NPZ or an
+NPY, written atomically. Shared by `shadelab render` and the demo."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from app.frame import Frame
+from app.io import write_npy, write_npz, write_png
+from app.png_metadata import metadata
+from app.prepared import PreparedScene
+from app.shading import MODES
+from app.uniforms import frame_uniforms
+
+
+def label_font(size: int):
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1 has a single bitmap size
+        return ImageFont.load_default()
+
+
+def triptych(frames: list[Frame], labels: list[str]) -> np.ndarray:
+    """The panels side by side, each under a label bar (the classic comparison figure).
+
+    Panel i occupies columns [i·W, (i+1)·W) and rows [bar, bar + H): pixel for pixel the
+    single-mode image."""
+    from PIL import Image, ImageDraw
+
+    height, width = frames[0].color8.shape[:2]
+    bar = max(18, round(height * 0.07))
+    canvas = Image.new("RGB", (width * len(frames), height + bar), (32, 32, 32))
+    draw = ImageDraw.Draw(canvas)
+    font = label_font(max(10, round(bar * 0.7)))
+    for i, (frame, label) in enumerate(zip(frames, labels, strict=True)):
+        canvas.paste(Image.fromarray(frame.color8, "RGB"), (i * width, bar))
+        draw.text((i * width + width / 2, bar / 2), label, fill=(235, 235, 235), font=font,
+                  anchor="mm")
+    return np.asarray(canvas)
+
+
+def write_frames(out, prepared: PreparedScene, frames: list[Frame], engine: str) -> None:
+    """One file: a PNG (single image or labelled triptych), an NPZ or an NPY. With several
+    modes the arrays gain a leading mode axis and the NPZ a `modes` array."""
+    modes = [frame.mode for frame in frames]
+    meta = metadata(prepared, frame_uniforms(prepared), ",".join(modes), engine,
+                    frames[0].info.get("renderer", "shadelab NumPy reference"))
+    several = len(frames) > 1
+
+    def stacked(name):
+        arrays = [getattr(frame, name) for frame in frames]
+        return np.stack(arrays) if several else arrays[0]
+
+    suffix = out.suffix.lower()
+    if suffix == ".png":
+        image = triptych(frames, [MODES[m].label for m in modes]) if several else stacked("color8")
+        write_png(out, image, meta)
+    elif suffix == ".npz":
+        write_npz(out, color=stacked("color"), depth=stacked("depth"), face=stacked("face"),
+                  modes=np.array(modes), metadata=np.array(json.dumps(meta)))
+    else:
+        write_npy(out, stacked("color"))
