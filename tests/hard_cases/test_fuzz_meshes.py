@@ -22,7 +22,8 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from app.errors import ShadelabError
-from app.meshes import ZERO_AREA_SINE, mesh_from_arrays, with_normals
+from app.meshes import mesh_from_arrays, with_normals
+from app.meshes.mesh_data import ZERO_AREA_SINE
 from tests.hard_cases.fuzz import (
     FUZZ_EXAMPLES,
     check,
