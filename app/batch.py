@@ -32,8 +32,8 @@ EXIT_SOME_FAILED = 1
 _GLOB_MAGIC = re.compile(r"[*?[]")
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
 # Imported by the fork server once, so that every worker forked from it starts warm.
-_WORKER_PRELOAD = ["numpy", "moderngl", "PIL.Image", "PIL.PngImagePlugin", "app.capture",
-                   "app.gpu.engine"]
+_WORKER_PRELOAD = ["numpy", "moderngl", "PIL.Image", "PIL.PngImagePlugin", "app.rendering",
+                   "app.outputs", "app.gpu.engine"]
 
 
 @dataclass(frozen=True)
@@ -149,7 +149,8 @@ def check_out_dir(path: str) -> Path:
 
 def render_job(job: Job, settings: Settings) -> str | None:
     """Render one input into settings.out_dir; None, or the error line's text."""
-    from app.capture import render_modes, write_frames
+    from app.outputs import write_frames
+    from app.rendering import render_modes
     from app.shading import MODE_NAMES
 
     try:

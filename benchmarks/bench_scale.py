@@ -217,9 +217,9 @@ def frames_section(meshes, frames, floor, results) -> None:
         results["frames"][mesh] = data
         times = data["times"]
         base = times["floor"]["frame"]
-        print(f"\n{data['faces']:,} faces; floor {data['floor_vertices']:,} vertices, shadelab "
-              f"{data['shadelab_vertices']:,} (provoking layout); peak RSS "
-              f"{result['rss'] / 1e6:.0f} MB; {data['gl_error']}; {load()}")
+        drawn = ", ".join(f"{mode} {count:,}" for mode, count in data["shadelab_vertices"].items())
+        print(f"\n{data['faces']:,} faces; vertices drawn: floor {data['floor_vertices']:,}, "
+              f"{drawn}; peak RSS {result['rss'] / 1e6:.0f} MB; {data['gl_error']}; {load()}")
         print("| variant | frame ms | draw+finish ms | readback ms | x floor (paired) |")
         print("| --- | --- | --- | --- | --- |")
         for name, t in times.items():

@@ -115,10 +115,12 @@ def main() -> int:
                 times[name]["draw"].append(drawn - start)
                 times[name]["read"].append(done - drawn)
     error = ctx.error
-    layout = prepared.objects[0].layout
+    obj = prepared.objects[0]
+    drawn = {mode: int((obj.layout_for(mode) if hasattr(obj, "layout_for") else obj.layout)
+                       .vertex_count) for mode in args.modes}
     print("FRAMES " + json.dumps({
         "mesh": args.mesh, "faces": int(meta["faces"]), "floor_vertices": int(len(vn)),
-        "shadelab_vertices": int(layout.vertex_count), "renderer": renderer_string(ctx),
+        "shadelab_vertices": drawn, "renderer": renderer_string(ctx),
         "gl_error": error, "times": times}), flush=True)
     return 0 if error == "GL_NO_ERROR" else 1
 

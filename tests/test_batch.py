@@ -17,7 +17,8 @@ import pytest
 from app.batch import expand_inputs, output_names, plan, usable_cores
 from app.cli import main as cli_main
 from app.meshes.builtins import builtin_arrays
-from tests.cli_util import REPO, assert_clean_error, run_cli
+from tests.cli_util import assert_clean_error, run_cli
+from tests.paths import REPO
 
 SIZE = "48x32"
 

@@ -18,8 +18,8 @@ import numpy as np
 
 from app.gpu.shaders import ProgramCache
 from app.layout import PROVOKING
+from app.limits import MAX_LIGHTS
 from app.prepared import PreparedScene
-from app.scene import MAX_LIGHTS
 from app.shading import MODES
 from app.uniforms import FrameUniforms
 

@@ -13,14 +13,14 @@ from functools import cached_property
 
 from app.layout import Layout, build_layout
 from app.layout.shared import SharedLayout, build_shared_layout, normals_never_vanish
-from app.meshes import PreparedMesh
+from app.meshes import MeshWithNormals
 from app.shading import MODES
 
 
 class MeshLayouts:
     """The layouts of one prepared mesh, each built once, when first needed."""
 
-    def __init__(self, mesh: PreparedMesh):
+    def __init__(self, mesh: MeshWithNormals):
         self.mesh = mesh
 
     @cached_property

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.layout import VERTEX_ATTRIBUTES, interleave
-from app.meshes import PreparedMesh
+from app.meshes import MeshWithNormals
 
 # An interpolated normal is safe from vanishing where some direction u has u·n >= this for
 # the unit vertex normals n of its triangle (relative to |u|): every weighted sum of them then
@@ -46,7 +46,7 @@ class SharedLayout:
         return interleave(self, self.attributes)
 
 
-def build_shared_layout(mesh: PreparedMesh) -> SharedLayout:
+def build_shared_layout(mesh: MeshWithNormals) -> SharedLayout:
     if len(mesh.positions) + len(mesh.faces) > np.iinfo(np.int32).max:
         from app.errors import ShadelabError
 
@@ -57,7 +57,7 @@ def build_shared_layout(mesh: PreparedMesh) -> SharedLayout:
                         indices=mesh.faces.astype(np.uint32))
 
 
-def normals_never_vanish(mesh: PreparedMesh) -> bool:
+def normals_never_vanish(mesh: MeshWithNormals) -> bool:
     """True when no triangle's interpolated vertex normal can come near zero: for each
     triangle, the sum s of its three unit vertex normals has s·n > NORMAL_MARGIN·|s| with each
     of them. Then a mode needs no face-normal fallback (Phong's, where normals cancel)."""

@@ -10,8 +10,8 @@ from app.layout import ATTRIBUTES, VERTEX_ATTRIBUTES
 from app.layout.per_mode import MeshLayouts
 from app.layout.shared import NORMAL_MARGIN, build_shared_layout, normals_never_vanish
 from app.shading import MODES
-from tests.conftest import REPO
-from tests.helpers import array_scene, directional, prepared_mesh
+from tests.helpers import array_scene, directional, mesh_with_normals
+from tests.paths import REPO
 
 
 def sphere_mesh():
@@ -36,7 +36,7 @@ def test_shared_layout_is_the_prepared_mesh_in_float32_in_its_own_order():
 
 def triangle_with_normals(normals):
     positions = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
-    mesh = prepared_mesh(positions, [[0, 1, 2]], normals=np.ones((3, 3)))
+    mesh = mesh_with_normals(positions, [[0, 1, 2]], normals=np.ones((3, 3)))
     return mesh.__class__(**{**mesh.__dict__, "normals": np.asarray(normals, np.float64)})
 
 
