@@ -60,15 +60,17 @@ def load() -> str:
     return "load {:.2f} {:.2f} {:.2f}".format(*os.getloadavg())
 
 
-def child_env() -> dict:
-    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), str(HERE)])}
+def child_env(code: Path = REPO) -> dict:
+    """The environment a child runs in: shadelab's code from `code` (this checkout, or the
+    --before checkout), and this folder's helpers."""
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([str(code), str(HERE)])}
 
 
-def run_process(cmd: list[str], cwd=None) -> dict:
+def run_process(cmd: list[str], cwd=None, code: Path = REPO) -> dict:
     """Run to completion; wall seconds, the child's peak RSS (bytes, from wait4) and stdout."""
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         start = time.perf_counter()
-        process = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=cwd, env=child_env())
+        process = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=cwd, env=child_env(code))
         _, status, usage = os.wait4(process.pid, 0)
         wall = time.perf_counter() - start
         process.returncode = os.waitstatus_to_exitcode(status)
@@ -98,7 +100,8 @@ def has_module(python: str, module: str) -> bool:
 
 
 # ------------------------------------------------------------------------------ whole process
-def whole_contenders(mesh: str, floor: Path | None, peer_python: str, work: Path) -> dict:
+def whole_contenders(mesh: str, floor: Path | None, peer_python: str, work: Path,
+                     before: Path | None) -> dict:
     ply = mesh_dir() / f"{mesh}.ply"
     out = str(work / "out.png")
     contenders = {}
@@ -109,6 +112,8 @@ def whole_contenders(mesh: str, floor: Path | None, peer_python: str, work: Path
     else:
         target = [str(ply), "--size", "1024x1024"]
     contenders["shadelab"] = [sys.executable, "-m", "app", "render", *target, "-o", out]
+    if before is not None:
+        contenders["shadelab before"] = (contenders["shadelab"], before)
     if floor is not None:
         floor_cmd = [sys.executable, str(floor / "floor_mgl.py"), "--mode", "png", "--mesh",
                      mesh, "--out", out, "--png-level", "1", "--source"]
@@ -123,7 +128,7 @@ def whole_contenders(mesh: str, floor: Path | None, peer_python: str, work: Path
     return contenders
 
 
-def whole_section(meshes, rounds, floor, peer_python, work, results) -> None:
+def whole_section(meshes, rounds, floor, peer_python, work, results, before) -> None:
     print(f"\n## Whole process, start to PNG written ({load()})")
     if floor is None:
         print("(no floor found: floor rows left out; shadelab renders its fitted scene)")
@@ -132,14 +137,16 @@ def whole_section(meshes, rounds, floor, peer_python, work, results) -> None:
         print(f"({', '.join(absent)} not installed for {peer_python}: left out)")
     runs: dict[str, dict[str, list[dict]]] = {}
     for mesh in meshes:
-        contenders = whole_contenders(mesh, floor, peer_python, work)
+        contenders = whole_contenders(mesh, floor, peer_python, work, before)
         runs[mesh] = {name: [] for name in contenders}
         mesh_rounds = min(rounds, 3) if mesh_meta(mesh)["faces"] > BIG_FACES else rounds
         for round_no in range(mesh_rounds):
             names = list(contenders)
             names = names[round_no % len(names):] + names[:round_no % len(names)]
             for name in names:
-                result = run_process(contenders[name])
+                cmd, code = (contenders[name] if isinstance(contenders[name], tuple)
+                             else (contenders[name], REPO))
+                result = run_process(cmd, code=code)
                 if result["rc"] != 0:
                     print(f"  {mesh} {name}: exit {result['rc']}: "
                           f"{result['stderr'].strip()[-300:]}")
@@ -158,11 +165,12 @@ def whole_section(meshes, rounds, floor, peer_python, work, results) -> None:
         print(f"| {mesh_meta(mesh)['faces']:,} | " + " | ".join(cells) + " |")
     if floor is not None:
         print("\nshadelab / floor .npy, paired by round: time, peak memory (target <= 1.5 both)")
-        for mesh, by_name in runs.items():
-            pairs = list(zip(by_name["shadelab"], by_name["floor .npy"], strict=False))
-            print(f"  {mesh_meta(mesh)['faces']:>10,} faces: time "
-                  f"{spread(a['wall'] / b['wall'] for a, b in pairs)}x, memory "
-                  f"{spread(a['rss'] / b['rss'] for a, b in pairs)}x")
+        for variant in [n for n in ("shadelab", "shadelab before") if n in names]:
+            for mesh, by_name in runs.items():
+                pairs = list(zip(by_name[variant], by_name["floor .npy"], strict=False))
+                print(f"  {variant:16} {mesh_meta(mesh)['faces']:>10,} faces: time "
+                      f"{spread(a['wall'] / b['wall'] for a, b in pairs)}x, memory "
+                      f"{spread(a['rss'] / b['rss'] for a, b in pairs)}x")
     phases_table(runs, floor)
 
 
@@ -201,24 +209,25 @@ def phases_table(runs, floor) -> None:
 
 
 # ------------------------------------------------------------------------------ per frame
-def frames_section(meshes, frames, floor, results) -> None:
+def frames_section(meshes, frames, floor, results, before) -> None:
     print(f"\n## Per frame: draw + finish + readback, 1024x1024, one point light ({load()})")
     if floor is None:
         print("(no floor found: the per-frame section needs it; left out)")
         return
     results["frames"] = {}
-    for mesh in meshes:
+    codes = [("", REPO)] + ([(" (before)", before)] if before is not None else [])
+    for mesh, (tag, code) in [(m, c) for m in meshes for c in codes]:
         result = run_process([sys.executable, str(HERE / "scale_frames.py"), mesh, "--floor",
-                              str(floor), "--frames", str(frames)])
+                              str(floor), "--frames", str(frames)], code=code)
         data = tagged(result["stdout"], "FRAMES")
         if data is None:
-            print(f"  {mesh}: failed: {result['stderr'].strip()[-400:]}")
+            print(f"  {mesh}{tag}: failed: {result['stderr'].strip()[-400:]}")
             continue
-        results["frames"][mesh] = data
+        results["frames"][mesh + tag] = data
         times = data["times"]
         base = times["floor"]["frame"]
         drawn = ", ".join(f"{mode} {count:,}" for mode, count in data["shadelab_vertices"].items())
-        print(f"\n{data['faces']:,} faces; vertices drawn: floor {data['floor_vertices']:,}, "
+        print(f"\n{data['faces']:,} faces{tag}; vertices drawn: floor {data['floor_vertices']:,}, "
               f"{drawn}; peak RSS {result['rss'] / 1e6:.0f} MB; {data['gl_error']}; {load()}")
         print("| variant | frame ms | draw+finish ms | readback ms | x floor (paired) |")
         print("| --- | --- | --- | --- | --- |")
@@ -300,8 +309,12 @@ def main() -> int:
     parser.add_argument("--peer-python", default=sys.executable,
                         help="the Python that has pyrender / pyvista (default: this one)")
     parser.add_argument("--json", default=None, help="write every raw number here")
+    parser.add_argument("--before", default=None, metavar="CHECKOUT",
+                        help="also run shadelab from this checkout (e.g. main before a change), "
+                        "interleaved with this one: the before/after ratios of one run")
     args = parser.parse_args()
     floor = floor_dir(args.floor)
+    before = Path(args.before).resolve() if args.before else None
     meshes = args.meshes or (QUICK_MESHES if args.quick else FULL_MESHES)
     rounds = args.rounds or (2 if args.quick else 5)
     print("# bench_scale" + (" --quick" if args.quick else ""))
@@ -313,11 +326,11 @@ def main() -> int:
         work = Path(tmp)
         if "whole" in args.sections:
             ensure_meshes(meshes, floor)
-            whole_section(meshes, rounds, floor, args.peer_python, work, results)
+            whole_section(meshes, rounds, floor, args.peer_python, work, results, before)
         if "frames" in args.sections:
             frame_meshes = [m for m in (QUICK_FRAME_MESHES if args.quick else FRAME_MESHES)]
             ensure_meshes(frame_meshes, floor)
-            frames_section(frame_meshes, 8 if args.quick else 20, floor, results)
+            frames_section(frame_meshes, 8 if args.quick else 20, floor, results, before)
         if "batch" in args.sections:
             batch_section(12 if args.quick else 50, 1 if args.quick else 2, work, results)
     if args.json:

@@ -58,7 +58,10 @@ def edge_pairs(faces: np.ndarray, vertex_count: int):
     wound), and whether every edge is shared by exactly two faces (watertight).
     """
     start = faces.ravel()
-    end = faces[:, [1, 2, 0]].ravel()
+    end = np.empty_like(faces)  # the next corner's vertex; slices copy far faster than
+    end[:, :2] = faces[:, 1:]  # fancy indexing with [1, 2, 0]
+    end[:, 2] = faces[:, 0]
+    end = end.ravel()
     key = np.minimum(start, end) * vertex_count + np.maximum(start, end)
     order, ordered = _sorted_with_order(key, vertex_count**2)
     same = ordered[1:] == ordered[:-1]  # same[i]: sorted edges i and i+1 are one edge
@@ -77,15 +80,42 @@ def edge_pairs(faces: np.ndarray, vertex_count: int):
 
 
 def _sorted_with_order(key: np.ndarray, key_limit: int) -> tuple[np.ndarray, np.ndarray]:
-    """(stable sorting order, sorted keys). Packs the index under the key where 63 bits hold
-    both, because a plain sort is several times faster than argsort."""
+    """(stable sorting order, sorted keys) of non-negative keys below key_limit.
+
+    A plain sort of int64 is several times faster than argsort, so the index is packed under
+    the key. Where key and index need more than 63 bits, the keys are first partitioned by
+    their top bits (a stable 8-bit radix pass, linear time) into 2**k buckets whose keys then
+    fit; buckets are sorted one by one and laid end to end. The result is the same as a
+    stable argsort's in every case."""
     index_bits = max(int(len(key) - 1).bit_length(), 1)
-    if key_limit.bit_length() + index_bits <= 63:
-        packed = (key << index_bits) | np.arange(len(key), dtype=np.int64)
-        packed.sort()
-        return packed & ((1 << index_bits) - 1), packed >> index_bits
-    order = np.argsort(key, kind="stable")
-    return order, key[order]
+    key_bits = max(int(key_limit - 1).bit_length(), 1)
+    spill = key_bits + index_bits - 63
+    if spill <= 0:
+        return _packed_sort(key, index_bits)
+    if spill > 8:  # beyond any mesh shadelab accepts; kept correct all the same
+        order = np.argsort(key, kind="stable")
+        return order, key[order]
+    low_bits = key_bits - spill
+    bucket = (key >> low_bits).astype(np.uint8)
+    by_bucket = np.argsort(bucket, kind="stable")  # radix sort for 8-bit keys: linear
+    bounds = np.searchsorted(bucket[by_bucket], np.arange((1 << spill) + 1), side="left")
+    order, ordered = np.empty_like(by_bucket), np.empty_like(key)
+    for b in range(1 << spill):  # a few buckets, not a loop over edges
+        lo, hi = bounds[b], bounds[b + 1]
+        if lo == hi:
+            continue
+        members = by_bucket[lo:hi]  # ascending: the radix pass is stable
+        local_order, local_sorted = _packed_sort(np.take(key, members) & ((1 << low_bits) - 1),
+                                                 max(int(hi - lo - 1).bit_length(), 1))
+        order[lo:hi] = np.take(members, local_order)
+        ordered[lo:hi] = local_sorted | (np.int64(b) << low_bits)
+    return order, ordered
+
+
+def _packed_sort(key: np.ndarray, index_bits: int) -> tuple[np.ndarray, np.ndarray]:
+    packed = (key << index_bits) | np.arange(len(key), dtype=np.int64)
+    packed.sort()
+    return packed & ((1 << index_bits) - 1), packed >> index_bits
 
 
 def crease_groups(faces, face_normals, crease_angle, vertex_count):
@@ -104,10 +134,12 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count):
     # (unlike the dot product) is accurate for nearly parallel normals
     face_a, face_b = first // 3, second // 3
     chord_squared = np.zeros(len(first))
-    for column in face_normals.T.copy():  # 1-D gathers: faster than gathering (n, 3) rows
+    for axis in range(3):  # 1-D gathers from contiguous columns: faster than (n, 3) rows
+        column = np.ascontiguousarray(face_normals[:, axis])
         difference = np.take(column, face_a)
         difference -= np.take(column, face_b)
-        chord_squared += difference * difference
+        difference *= difference
+        chord_squared += difference
     limit = 2 * np.sin(min(np.radians(crease_angle) + ANGLE_TOLERANCE, np.pi) / 2)
     joined = chord_squared <= limit**2
     if not joined.all():
@@ -115,16 +147,21 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count):
     # Across edge `first` (a->b) the corner at a continues as the corner at a in the other
     # face, next(second); likewise the corner at b, next(first), continues as `second`. This
     # rotation about each vertex is one-to-one, so the fans are its paths and cycles.
-    corners = np.arange(faces.size)
-    next_corner = corners.reshape(-1, 3)[:, [1, 2, 0]].ravel()
-    successor = corners.copy()
-    successor[first] = np.take(next_corner, second)
-    successor[second] = np.take(next_corner, first)
+    successor = np.arange(faces.size)
+    successor[first] = _next_corner(second)
+    successor[second] = _next_corner(first)
     valence = np.bincount(corner_vertex, minlength=vertex_count)
     several = ~_one_fan_vertices(successor, corner_vertex, valence)
     if not several.any():  # every vertex is one closed fan (a smooth closed mesh): no split
         return unsplit
     return _split_fans(successor, corner_vertex, valence, several, watertight)
+
+
+def _next_corner(corner: np.ndarray) -> np.ndarray:
+    """The next corner of the same face (slot 0 -> 1 -> 2 -> 0), by arithmetic."""
+    following = corner + 1
+    following[corner % 3 == 2] -= 3
+    return following
 
 
 WALK_LIMIT = 16  # vertices with more corners go straight to the general fan search

@@ -165,9 +165,9 @@ def test_changing_only_the_mode_changes_no_coverage_and_depth_only_by_rounding(g
     order, but the provoking layout rotates their corners. Coverage does not depend on the
     corner order (the same directed edges), so face ids agree everywhere; llvmpipe builds the
     depth plane from the first corner, so window depth agrees within its interpolation error
-    (DEPTH_TOL, the policy for GPU against reference), and exactly between modes that draw
+    (DEPTH_ABS, the policy for GPU against reference), and exactly between modes that draw
     the same buffers."""
-    from tests.hard_cases.both import DEPTH_TOL
+    from app.tolerance import DEPTH_ABS
 
     prepared = sphere_scene()
     uniforms = frame_uniforms(prepared)
@@ -175,7 +175,7 @@ def test_changing_only_the_mode_changes_no_coverage_and_depth_only_by_rounding(g
     first = frames[MODE_NAMES[0]]
     for mode, frame in frames.items():
         np.testing.assert_array_equal(frame.face, first.face)
-        assert np.abs(frame.depth - first.depth).max() <= DEPTH_TOL, mode
+        assert np.abs(frame.depth - first.depth).max() <= DEPTH_ABS, mode
         same_buffers = [other for other in MODE_NAMES if prepared.objects[0].layout_for(other)
                         is prepared.objects[0].layout_for(mode)]
         for other in same_buffers:
