@@ -33,7 +33,7 @@ class MeshLayouts:
 
     @cached_property
     def normals_never_vanish(self) -> bool:
-        return normals_never_vanish(self.mesh)
+        return normals_never_vanish(self.shared)
 
     def built(self) -> list:
         """The layouts built so far."""

@@ -57,19 +57,23 @@ def build_shared_layout(mesh: MeshWithNormals) -> SharedLayout:
                         indices=mesh.faces.astype(np.uint32))
 
 
-def normals_never_vanish(mesh: MeshWithNormals) -> bool:
+def normals_never_vanish(layout: SharedLayout) -> bool:
     """True when no triangle's interpolated vertex normal can come near zero: for each
     triangle, the sum s of its three unit vertex normals has s·n > NORMAL_MARGIN·|s| with each
-    of them. Then a mode needs no face-normal fallback (Phong's, where normals cancel)."""
-    normals = mesh.normals
-    columns = [np.ascontiguousarray(normals[:, axis]) for axis in range(3)]
-    for start in range(0, len(mesh.faces), BLOCK):
-        corners = [np.ascontiguousarray(mesh.faces[start:start + BLOCK, k]) for k in range(3)]
+    of them. Then a mode needs no face-normal fallback (Phong's, where normals cancel).
+
+    Checked on the float32 normals the GPU receives (float32 rounding, ~1e-7, is far below
+    the margin); s = 0, a zero normal or a NaN fails the strict test."""
+    columns = [np.ascontiguousarray(layout.normal[:, axis]) for axis in range(3)]
+    margin = np.float32(NORMAL_MARGIN)
+    for start in range(0, layout.face_count, BLOCK):
+        block = layout.indices[start:start + BLOCK]
+        corners = [np.ascontiguousarray(block[:, k]) for k in range(3)]
         n = [[np.take(column, corner) for column in columns] for corner in corners]  # n[k][axis]
         s = [n[0][axis] + n[1][axis] + n[2][axis] for axis in range(3)]
         length = np.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
         for k in range(3):
             dot = n[k][0] * s[0] + n[k][1] * s[1] + n[k][2] * s[2]
-            if not (dot > NORMAL_MARGIN * length).all():  # strict: s = 0 is not safe
+            if not (dot > margin * length).all():  # strict: s = 0 is not safe
                 return False
     return True

@@ -54,7 +54,7 @@ def unit(v):
     ([[0, 0, 1], [np.nan, 0, 0], [0, 0, 1]], False),  # never trusted
 ])
 def test_normals_never_vanish(normals, safe):
-    assert normals_never_vanish(triangle_with_normals(normals)) is safe
+    assert normals_never_vanish(build_shared_layout(triangle_with_normals(normals))) is safe
 
 
 def test_the_margin_is_on_the_sum_direction():
@@ -63,7 +63,8 @@ def test_the_margin_is_on_the_sum_direction():
     for t, safe in ((3 * NORMAL_MARGIN, True), (NORMAL_MARGIN / 3, False)):
         a = [np.cos(t), 0.0, np.sin(t)]
         b = [-np.cos(t), 0.0, np.sin(t)]
-        assert normals_never_vanish(triangle_with_normals([a, b, [0, 0, 1]])) is safe, t
+        mesh = triangle_with_normals([a, b, [0, 0, 1]])
+        assert normals_never_vanish(build_shared_layout(mesh)) is safe, t
 
 
 def test_each_mode_draws_the_layout_its_face_slot_asks_for_built_on_first_use():
