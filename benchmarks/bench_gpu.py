@@ -2,8 +2,10 @@
 
     python benchmarks/bench_gpu.py [--size 1024] [--repeats 9] [--subdivisions 3 5 7]
 
-For builtin icospheres (subdivisions 3, 5, 7: 1.3k, 20k, 330k faces), at SIZE x SIZE, no MSAA,
-each measured side by side in one run on one context:
+For icospheres (subdivisions 3, 5, 7: 1.3k, 20k, 330k faces) read from PLY files written by
+trimesh (the bare floor's meshes and triangle order: shadelab's builtin order costs llvmpipe's
+vertex stage about twice as much, and a baseline drawing it would flatter every ratio), at
+SIZE x SIZE, no MSAA, each measured side by side in one run on one context:
   * baseline: bare moderngl - one VBO of interleaved positions and normals, an index buffer,
     a minimal per-fragment Phong program (one point light), an RGBA8 framebuffer + depth;
   * shadelab flat / gouraud / phong: GLEngine.draw into the lean 8-bit target (what PNG output
@@ -78,10 +80,25 @@ MATERIAL = Material(ka=(0.1, 0.1, 0.1), kd=(0.6, 0.5, 0.4), ks=(0.5, 0.5, 0.5), 
 LIGHT = Light(kind="point", position=(2.0, 3.0, 4.0))
 
 
+MESH_DIR = Path(tempfile.gettempdir()) / "shadelab-bench-gpu"
+
+
+def icosphere_file(subdivisions: int) -> str:
+    """A binary PLY of trimesh's icosphere (positions and faces, trimesh's order)."""
+    import trimesh
+
+    path = MESH_DIR / f"icosphere{subdivisions}.ply"
+    if not path.exists():
+        MESH_DIR.mkdir(parents=True, exist_ok=True)
+        shape = trimesh.creation.icosphere(subdivisions=subdivisions)
+        path.write_bytes(trimesh.exchange.ply.export_ply(shape, encoding="binary",
+                                                         vertex_normal=False))
+    return str(path)
+
+
 def scene_for(subdivisions: int, size: int) -> Scene:
     return Scene(camera=Camera(eye=(0.0, 0.0, 3.0), fov_y=45.0),
-                 objects=(SceneObject(mesh=f"builtin:icosphere?subdivisions={subdivisions}",
-                                      material=MATERIAL),),
+                 objects=(SceneObject(mesh=icosphere_file(subdivisions), material=MATERIAL),),
                  lights=(LIGHT,), ambient=(1.0, 1.0, 1.0),
                  render=RenderSettings(size=(size, size)))
 
