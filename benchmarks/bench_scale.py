@@ -192,10 +192,13 @@ def phases_table(runs, floor) -> None:
     cells = [f"{statistics.median(r['rss'] for r in by_name['shadelab phases']) / 1e6:.0f}"
              for by_name in runs.values()]
     print("| peak RSS, MB | " + " | ".join(cells) + " |")
-    for ps in parsed.values():
-        for p in ps[:1]:
-            if p["missing"]:
-                print(f"  (phase functions not found, not timed: {', '.join(p['missing'])})")
+    missing = sorted({name for ps in parsed.values() for p in ps for name in p["missing"]})
+    if missing:
+        print(f"  (phase functions not found, not timed: {', '.join(missing)})")
+    unused = sorted(set.intersection(*[{n for p in ps for n in p["unused"]}
+                                       for ps in parsed.values() if ps] or [set()]))
+    if unused:
+        print(f"  (modules never imported by any run, so not timed: {', '.join(unused)})")
     if floor is None:
         return
     print("\nfloor .npy, its own marks, seconds (median)")
