@@ -22,10 +22,11 @@ import trimesh
 from app.errors import ShadelabError
 from app.meshes.bezier_patches import PatchError, read_patches
 from app.meshes.limits import SizeError, check_ply, stl_is_binary
-from app.meshes.obj_text import ObjTextError, fixed_obj_text
 from app.meshes.off_reader import OffError, read_off
 from app.meshes.parts import RawMesh, RawPart, single_part
 from app.meshes.polygons import PolygonError, triangulate_faces
+from app.meshes.readers.errors import FormatError
+from app.meshes.readers.obj import read_obj
 
 MAX_TRIANGLES = 20_000_000  # after instancing: a small glTF can repeat a mesh many times
 ARCHIVES = {"zip", "bz2", "gz", "tgz", "tar", "xz", "7z"}
@@ -50,7 +51,7 @@ def read_mesh_file(spec: str) -> RawMesh:
             raise
         except MemoryError:
             raise ShadelabError("is too large to load (out of memory)", spec) from None
-        except (SizeError, OffError, ObjTextError, PolygonError, PatchError) as exc:
+        except (SizeError, OffError, FormatError, PolygonError, PatchError) as exc:
             raise ShadelabError(f"not a readable {kind.upper()} file: {exc}", spec) from None
         except FileNotFoundError as exc:  # a glTF/OBJ names a buffer or file beside it
             raise ShadelabError(f"refers to a file that is not there: {exc.filename or exc}",
@@ -100,10 +101,7 @@ def _refuse_format(kind: str, spec: str) -> None:
 # --- formats ---------------------------------------------------------------------------------
 
 def _read_obj(data: bytes, path: Path, kind: str) -> RawMesh:
-    text = fixed_obj_text(data)
-    scene = trimesh.load_scene(io.StringIO(text), file_type="obj", process=False,
-                               skip_materials=True)
-    return _scene_mesh(scene, str(path))
+    return read_obj(data, path, str(path))
 
 
 def _read_stl(data: bytes, path: Path, kind: str) -> RawMesh:
