@@ -22,11 +22,11 @@ import trimesh
 from app.errors import ShadelabError
 from app.meshes.bezier_patches import PatchError, read_patches
 from app.meshes.limits import SizeError, check_ply, stl_is_binary
-from app.meshes.off_reader import OffError, read_off
 from app.meshes.parts import RawMesh, RawPart, single_part
 from app.meshes.polygons import PolygonError, triangulate_faces
 from app.meshes.readers.errors import FormatError
 from app.meshes.readers.obj import read_obj
+from app.meshes.readers.off import read_off
 
 MAX_TRIANGLES = 20_000_000  # after instancing: a small glTF can repeat a mesh many times
 ARCHIVES = {"zip", "bz2", "gz", "tgz", "tar", "xz", "7z"}
@@ -51,7 +51,7 @@ def read_mesh_file(spec: str) -> RawMesh:
             raise
         except MemoryError:
             raise ShadelabError("is too large to load (out of memory)", spec) from None
-        except (SizeError, OffError, FormatError, PolygonError, PatchError) as exc:
+        except (SizeError, FormatError, PolygonError, PatchError) as exc:
             raise ShadelabError(f"not a readable {kind.upper()} file: {exc}", spec) from None
         except FileNotFoundError as exc:  # a glTF/OBJ names a buffer or file beside it
             raise ShadelabError(f"refers to a file that is not there: {exc.filename or exc}",
@@ -111,10 +111,7 @@ def _read_stl(data: bytes, path: Path, kind: str) -> RawMesh:
 
 
 def _read_off(data: bytes, path: Path, kind: str) -> RawMesh:
-    positions, faces, normals = read_off(data)
-    if len(faces) == 0:
-        raise ShadelabError(f"has no faces (a point cloud of {len(positions)} points)", str(path))
-    return single_part(positions, faces, normals)
+    return read_off(data, str(path))
 
 
 def _read_ply(data: bytes, path: Path, kind: str) -> RawMesh:
