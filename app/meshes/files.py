@@ -21,12 +21,13 @@ import trimesh
 
 from app.errors import ShadelabError
 from app.meshes.bezier_patches import PatchError, read_patches
-from app.meshes.limits import SizeError, check_ply, stl_is_binary
+from app.meshes.limits import SizeError, stl_is_binary
 from app.meshes.parts import RawMesh, RawPart, single_part
-from app.meshes.polygons import PolygonError, triangulate_faces
+from app.meshes.polygons import PolygonError
 from app.meshes.readers.errors import FormatError
 from app.meshes.readers.obj import read_obj
 from app.meshes.readers.off import read_off
+from app.meshes.readers.ply import read_ply
 
 MAX_TRIANGLES = 20_000_000  # after instancing: a small glTF can repeat a mesh many times
 ARCHIVES = {"zip", "bz2", "gz", "tgz", "tar", "xz", "7z"}
@@ -115,19 +116,7 @@ def _read_off(data: bytes, path: Path, kind: str) -> RawMesh:
 
 
 def _read_ply(data: bytes, path: Path, kind: str) -> RawMesh:
-    check_ply(data)
-    with _recorded_ply_polygons() as recorded:
-        loaded = trimesh.exchange.ply.load_ply(io.BytesIO(data), fix_texture=False,
-                                               skip_materials=True)
-    positions = np.asarray(loaded.get("vertices", np.zeros((0, 3))), dtype=np.float64)
-    faces = loaded.get("faces")
-    if faces is None or len(faces) == 0:
-        raise ShadelabError(f"has no faces (a point cloud of {len(positions)} points)", str(path))
-    if recorded:  # mixed polygon sizes, which trimesh fanned: triangulate them properly
-        faces = triangulate_faces(positions, recorded[-1])
-    elif np.ndim(faces) == 2 and np.shape(faces)[1] != 3:
-        faces = triangulate_faces(positions, np.asarray(faces))
-    return single_part(positions, np.asarray(faces), loaded.get("vertex_normals"))
+    return read_ply(data, str(path))
 
 
 def _read_patches(data: bytes, path: Path, kind: str) -> RawMesh:
