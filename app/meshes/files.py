@@ -8,7 +8,6 @@ terminal), and anything a parser raises on bad bytes becomes one ShadelabError n
 from __future__ import annotations
 
 import importlib.util
-import io
 import json
 import logging
 import struct
@@ -21,13 +20,13 @@ import trimesh
 
 from app.errors import ShadelabError
 from app.meshes.bezier_patches import PatchError, read_patches
-from app.meshes.limits import SizeError, stl_is_binary
 from app.meshes.parts import RawMesh, RawPart, single_part
 from app.meshes.polygons import PolygonError
 from app.meshes.readers.errors import FormatError
 from app.meshes.readers.obj import read_obj
 from app.meshes.readers.off import read_off
 from app.meshes.readers.ply import read_ply
+from app.meshes.readers.stl import read_stl
 
 MAX_TRIANGLES = 20_000_000  # after instancing: a small glTF can repeat a mesh many times
 ARCHIVES = {"zip", "bz2", "gz", "tgz", "tar", "xz", "7z"}
@@ -52,7 +51,7 @@ def read_mesh_file(spec: str) -> RawMesh:
             raise
         except MemoryError:
             raise ShadelabError("is too large to load (out of memory)", spec) from None
-        except (SizeError, FormatError, PolygonError, PatchError) as exc:
+        except (FormatError, PolygonError, PatchError) as exc:
             raise ShadelabError(f"not a readable {kind.upper()} file: {exc}", spec) from None
         except FileNotFoundError as exc:  # a glTF/OBJ names a buffer or file beside it
             raise ShadelabError(f"refers to a file that is not there: {exc.filename or exc}",
@@ -106,9 +105,7 @@ def _read_obj(data: bytes, path: Path, kind: str) -> RawMesh:
 
 
 def _read_stl(data: bytes, path: Path, kind: str) -> RawMesh:
-    stl_is_binary(data)  # refuses a binary STL whose facet count does not fit the file
-    scene = trimesh.load_scene(io.BytesIO(data), file_type="stl", process=False)
-    return _scene_mesh(scene, str(path))
+    return read_stl(data, str(path))
 
 
 def _read_off(data: bytes, path: Path, kind: str) -> RawMesh:

@@ -30,7 +30,7 @@ from app.meshes.readers.companions import companion_bytes
 from app.meshes.readers.errors import FormatError
 from app.meshes.readers.mtl import DEFAULTS, read_mtl
 from app.meshes.readers.numbers import parse_floats, parse_ints, split_fields
-from app.meshes.readers.text import ascii_text, chunks, decode_name, tokenised
+from app.meshes.readers.text import ascii_text, chunks, decode_name, packed, packed_words, tokenised
 
 MAX_PARTS = 1000  # beyond this many object/group/material combinations, parts per material
 # statement kinds
@@ -47,11 +47,7 @@ _ZERO_INDEX = -(1 << 62)  # marks a corner that wrote index 0
 _NO_INDEX = -(1 << 61)  # marks a corner without that index
 
 
-def _packed(keyword: bytes) -> int:
-    return int.from_bytes(keyword.ljust(8, b"\0"), "little")
-
-
-_KIND_OF_KEY = {_packed(k): kind for k, kind in _KEYWORDS.items()}
+_KIND_OF_KEY = {packed(k): kind for k, kind in _KEYWORDS.items()}
 
 
 @dataclass
@@ -111,13 +107,8 @@ def _read_chunk(chunk, found: _File) -> None:
 
 def _kinds(chunk, statement_token: np.ndarray) -> np.ndarray:
     """The statement kind of each line, from its first token (up to 8 bytes, packed)."""
-    starts = chunk.starts[statement_token]
-    lengths = chunk.ends[statement_token] - starts
-    padded = np.concatenate([chunk.buf, np.zeros(8, dtype=np.uint8)])
-    words = np.lib.stride_tricks.sliding_window_view(padded, 8)[starts].view("<u8")[:, 0]
-    masks = np.array([(1 << (8 * k)) - 1 for k in range(8)] + [(1 << 64) - 1], dtype=np.uint64)
-    words = np.where(lengths <= 8, words & masks[np.minimum(lengths, 8)], np.uint64(0))
-    kinds = np.full(len(starts), UNKNOWN, dtype=np.int8)
+    words = packed_words(chunk, statement_token)
+    kinds = np.full(len(words), UNKNOWN, dtype=np.int8)
     for key, kind in _KIND_OF_KEY.items():
         kinds[words == np.uint64(key)] = kind
     return kinds

@@ -166,3 +166,25 @@ def _without_comments(buf, starts, ends, line, newlines):
     cut = comment_start[line]
     keep = starts < cut
     return starts[keep], np.minimum(ends[keep], cut[keep]), line[keep]
+
+
+_BYTE_MASKS = np.array([(1 << (8 * k)) - 1 for k in range(8)] + [(1 << 64) - 1], dtype=np.uint64)
+
+
+def packed_words(chunk: Chunk, tokens: np.ndarray | None = None,
+                 fold_case: bool = False) -> np.ndarray:
+    """The first 8 bytes of each chosen token as one little-endian integer (0 for tokens
+    longer than 8), to compare keywords without a Python step per token; `fold_case` maps
+    ASCII letters to lower case."""
+    starts = chunk.starts if tokens is None else chunk.starts[tokens]
+    lengths = (chunk.ends if tokens is None else chunk.ends[tokens]) - starts
+    padded = np.concatenate([chunk.buf, np.zeros(8, dtype=np.uint8)])
+    words = np.lib.stride_tricks.sliding_window_view(padded, 8)[starts].view("<u8")[:, 0]
+    if fold_case:
+        words = words | np.uint64(0x2020202020202020)
+    return np.where(lengths <= 8, words & _BYTE_MASKS[np.minimum(lengths, 8)], np.uint64(0))
+
+
+def packed(keyword: bytes) -> int:
+    """A keyword as packed_words packs it."""
+    return int.from_bytes(keyword.ljust(8, b"\0"), "little")
