@@ -64,8 +64,39 @@ def mesh_statistics(spec: str, normals: str = "file", crease_angle: float = 30.0
         "size": _floats(high - low),
         "center": _floats(prepared.center),
         "watertight": prepared.watertight,
+        "parts": [_part(part) for part in loaded.parts],
         "warnings": list(prepared.warnings),
     }
+
+
+def _part(part) -> dict:
+    material = part.material
+    return {
+        "name": part.name,
+        "faces": part.faces,
+        "vertices": part.vertices,
+        "vertex_colors": part.vertex_colors,
+        "material": None if material is None else {
+            "name": material.name, "ka": list(material.ka), "kd": list(material.kd),
+            "ks": list(material.ks), "shininess": material.shininess,
+            "lighting": material.lighting, "origin": material.origin},
+    }
+
+
+def _part_line(part: dict) -> str:
+    def rgb(values):
+        return " ".join(f"{v:.3g}" for v in values)
+
+    name = part["name"] or "(unnamed)"
+    text = f"{name}: {part['faces']} triangles"
+    if part["vertex_colors"]:
+        text += ", vertex colours"
+    material = part["material"]
+    if material is None:
+        return text + ", default material"
+    return (text + f", material {material['name']!r} ({material['origin']}, "
+            f"{material['lighting']}: ka {rgb(material['ka'])}, kd {rgb(material['kd'])}, "
+            f"ks {rgb(material['ks'])}, shininess {material['shininess']:g})")
 
 
 def _floats(values: np.ndarray) -> list[float]:
@@ -101,5 +132,8 @@ def _format_object(s: dict) -> str:
         f"size {vec(s['size'])}",
         f"  watertight          {'yes' if s['watertight'] else 'no'}",
     ]
+    if len(s["parts"]) > 1 or any(p["material"] or p["vertex_colors"] for p in s["parts"]):
+        lines.append(f"  parts               {len(s['parts'])}")
+        lines += [f"    {_part_line(part)}" for part in s["parts"]]
     lines += [f"  warning             {w}" for w in s["warnings"]] or ["  warnings            none"]
     return "\n".join(lines)

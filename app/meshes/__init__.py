@@ -7,7 +7,7 @@ Everything here is NumPy float64 on the CPU; nothing imports GL.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -37,6 +37,7 @@ class MeshData:
     file_faces: int  # triangle count as loaded (after triangulating polygons)
     dropped_faces: int  # zero-area triangles removed
     warnings: tuple[str, ...] = ()
+    parts: tuple = ()  # app.meshes.parts.PartSummary of each part of a file (none: builtins)
 
 
 @dataclass(frozen=True)
@@ -64,12 +65,12 @@ def load_mesh(spec: str) -> MeshData:
     if mesh_builtins.is_builtin(spec):
         positions, faces = mesh_builtins.builtin_arrays(spec)
         return _validated(positions, faces, None, spec, ())
-    from app.meshes import (
-        files as mesh_files,  # imports trimesh (~0.5 s with scipy): only for files
-    )
+    from app.meshes import files as mesh_files
+    from app.meshes.parts import part_summaries
 
     raw = mesh_files.read_mesh_file(spec)
-    return _validated(raw.positions, raw.faces, raw.normals, spec, raw.warnings)
+    mesh = _validated(raw.positions, raw.faces, raw.normals, spec, raw.warnings)
+    return replace(mesh, parts=part_summaries(raw))
 
 
 def mesh_from_arrays(positions, faces, normals=None, name: str = "arrays") -> MeshData:

@@ -1,8 +1,9 @@
-"""Mesh files to raw arrays: every format trimesh reads, multi-part files merged.
+"""Mesh files to raw arrays: OBJ, OFF, PLY and STL by shadelab's own readers
+(app/meshes/readers/), every other format trimesh reads through trimesh, imported only then.
 
-Each format gets the checks it needs before its parser runs (declared sizes, Draco, OBJ
-polygons), trimesh's logging is captured (useful messages become warnings, none reach the
-terminal), and anything a parser raises on bad bytes becomes one ShadelabError naming the file.
+Each format gets the checks it needs before its parser runs (declared sizes, Draco), trimesh's
+logging is captured (useful messages become warnings, none reach the terminal), and anything a
+parser raises on bad bytes becomes one ShadelabError naming the file.
 """
 
 from __future__ import annotations
@@ -14,9 +15,9 @@ import struct
 import warnings
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from app.errors import ShadelabError
 from app.meshes.bezier_patches import PatchError, read_patches
@@ -27,6 +28,9 @@ from app.meshes.readers.obj import read_obj
 from app.meshes.readers.off import read_off
 from app.meshes.readers.ply import read_ply
 from app.meshes.readers.stl import read_stl
+
+if TYPE_CHECKING:
+    import trimesh
 
 MAX_TRIANGLES = 20_000_000  # after instancing: a small glTF can repeat a mesh many times
 ARCHIVES = {"zip", "bz2", "gz", "tgz", "tar", "xz", "7z"}
@@ -83,6 +87,7 @@ def _file_bytes(path: Path, spec: str) -> bytes:
 
 def _refuse_format(kind: str, spec: str) -> None:
     """Refuse what no reader handles; let through the other formats trimesh has loaders for."""
+    import trimesh
     from trimesh.exchange.load import mesh_loaders, path_formats
 
     faceless = {"xyz"} | set(path_formats())  # point clouds and 2D drawings
@@ -134,6 +139,8 @@ def _read_gltf(data: bytes, path: Path, kind: str) -> RawMesh:
 
 
 def _read_scene(data: bytes, path: Path, kind: str) -> RawMesh:
+    import trimesh  # only for the formats shadelab does not read itself (~0.5 s with scipy)
+
     # from the path, so a .gltf finds its .bin buffers beside it
     scene = trimesh.load_scene(str(path), file_type=kind, process=False, skip_materials=True)
     return _scene_mesh(scene, str(path))
@@ -147,6 +154,8 @@ _READERS = {"obj": _read_obj, "stl": _read_stl, "off": _read_off, "ply": _read_p
 
 def _scene_mesh(scene: trimesh.Scene, spec: str) -> RawMesh:
     """Every mesh instance in the scene graph, with its node transform applied, as one mesh."""
+    import trimesh
+
     instances = []
     others = {}
     for node in scene.graph.nodes_geometry:
@@ -195,28 +204,6 @@ def _transformed_normals(geometry: trimesh.Trimesh, linear: np.ndarray) -> np.nd
     if abs(np.linalg.det(linear)) < 1e-300:
         return np.full(file_normals.shape, np.nan)  # a singular transform has no normal map
     return file_normals @ np.linalg.inv(linear)  # (n @ inv(M)) = (inv(M).T @ n.T).T
-
-
-@contextmanager
-def _recorded_ply_polygons():
-    """Record the polygons trimesh's PLY reader fans (mixed sizes), to triangulate them again.
-
-    trimesh.exchange.ply triangulates them with geometry.triangulate_quads (a fan); the
-    recorder passes them through unchanged and keeps a copy.
-    """
-    module = trimesh.exchange.ply
-    original = module.triangulate_quads
-    recorded = []
-
-    def recording(polygons, *args, **kwargs):
-        recorded.append(polygons)
-        return original(polygons, *args, **kwargs)
-
-    module.triangulate_quads = recording
-    try:
-        yield recorded
-    finally:
-        module.triangulate_quads = original
 
 
 def _gltf_extensions(data: bytes, kind: str) -> set[str]:

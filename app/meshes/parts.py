@@ -76,6 +76,22 @@ class RawMesh:
                                for part in self.parts])
 
 
+@dataclass(frozen=True)
+class PartSummary:
+    """What `shadelab info` reports of one part of a file."""
+
+    name: str
+    faces: int  # triangles, as read (before zero-area ones are dropped)
+    vertices: int
+    material: FileMaterial | None
+    vertex_colors: bool
+
+
+def part_summaries(raw: RawMesh) -> tuple[PartSummary, ...]:
+    return tuple(PartSummary(part.name, len(part.faces), len(part.positions), part.material,
+                             part.colors is not None) for part in raw.parts)
+
+
 def single_part(positions, faces, normals=None, colors=None) -> RawMesh:
     """A file that holds one unnamed part (PLY, STL, OFF, patches)."""
     return RawMesh([RawPart("", np.asarray(positions, np.float64), np.asarray(faces),

@@ -145,7 +145,12 @@ def _vertex_records(values, lines, first, count, width, color, texture):
         line = int(lines[begins[np.argmax(per_line < width)]]) if len(begins) else None
         raise FormatError(f"declares {count} vertices but the vertex records end early or do "
                           f"not hold {width} numbers", line)
-    # records that run over lines: a plain stream of numbers
+    # records that run over lines: a plain stream of numbers, after the edge count if the
+    # count line has one
+    if first < len(values) and lines[first] == lines[first - 1]:
+        first += 1
+    if len(values) - first < count * width:
+        raise FormatError(f"declares {count} vertices but the vertex records end early")
     table = values[first:first + count * width].reshape(count, width)
     return table, None, first + count * width
 
