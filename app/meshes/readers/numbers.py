@@ -26,6 +26,7 @@ _POWERS = 10.0 ** np.arange(_EXACT_POWER + 1)
 _DIGIT0 = np.uint8(ord("0"))
 _DOT, _PLUS, _MINUS, _SLASH, _E = (ord(c) for c in ".+-/e")
 _BYTE_MASKS = np.array([(1 << (8 * k)) - 1 for k in range(9)], dtype=np.uint64)
+_ZERO8 = np.zeros(1, dtype=np.int8)  # keeps a concatenation with an int8 mask int8
 _LAYOUT_GROUPS = 24  # the most common layouts read as fixed groups
 _MIN_GROUP = 32  # a layout with fewer tokens joins the general pass
 
@@ -92,17 +93,17 @@ def split_fields(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, separato
     low, high = int(starts[0]), int(ends[-1])
     region = buf[low:high]
     inside = np.zeros(high - low + 2, dtype=np.int8)  # +1 from a token's start to its end
-    np.add.at(inside, starts - low + 1, 1)
-    np.add.at(inside, ends - low + 1, -1)
+    inside[starts - low + 1] = 1  # tokens are apart: no start is another token's end
+    inside[ends - low + 1] = -1
     in_token = np.cumsum(inside[1:-1], dtype=np.int8).view(bool)
     is_separator = region == separator
     solid = in_token & ~is_separator
-    edges = np.diff(np.concatenate(([0], solid.view(np.int8), [0])))
+    edges = np.diff(np.concatenate((_ZERO8, solid.view(np.int8), _ZERO8)))
     sub_starts = np.flatnonzero(edges == 1) + low
     sub_ends = np.flatnonzero(edges == -1) + low
     owner = np.searchsorted(starts, sub_starts, side="right") - 1
-    separators_before = np.concatenate(([0], np.cumsum(is_separator & in_token,
-                                                       dtype=np.int64)))
+    separators_before = np.concatenate((np.zeros(1, np.int32),
+                                        np.cumsum(is_separator & in_token, dtype=np.int32)))
     field = separators_before[sub_starts - low] - separators_before[starts[owner] - low]
     return sub_starts, sub_ends, owner, field
 

@@ -55,6 +55,7 @@ class _File:
     """What the chunks have read so far."""
 
     positions: list = field(default_factory=list)
+    vertex_rows: list = field(default_factory=list)  # vertices per chunk
     colors: list = field(default_factory=list)  # per chunk: (n, 3) with NaN rows, or None
     normals: list = field(default_factory=list)
     corner_v: list = field(default_factory=list)
@@ -165,8 +166,8 @@ def _faces(chunk, kinds, statement_token, statement_of_token, value_counts, toke
     vn_before = found.vn_count + np.cumsum(kinds == VN) - (kinds == VN)
     statement = statement_of_token[corners]
     found.corner_v.append(_absolute(v, v_before[statement]))
-    found.corner_n.append(_absolute(vn, vn_before[statement]))
-    found.sizes.append(value_counts[faces])
+    found.corner_n.append(None if vn is None else _absolute(vn, vn_before[statement]))
+    found.sizes.append(value_counts[faces].astype(np.int32))
     found.face_part.append(_face_parts(chunk, kinds, statement_token, faces, found))
     found.face_count += len(faces)
 
@@ -178,7 +179,7 @@ def _corner_indices(chunk, corners: np.ndarray):
         values, ok = parse_ints(chunk.buf, starts, ends)
         if not ok.all():
             _bad_corner(chunk, corners[np.argmin(ok)])
-        return values, np.full(len(corners), _NO_INDEX, dtype=np.int64)
+        return values, None
     sub_starts, sub_ends, owner, slot = split_fields(chunk.buf, starts, ends, ord("/"))
     values, ok = parse_ints(chunk.buf, sub_starts, sub_ends)
     ok &= slot <= 2
@@ -187,7 +188,10 @@ def _corner_indices(chunk, corners: np.ndarray):
     v = np.full(len(corners), _NO_INDEX, dtype=np.int64)
     vn = np.full(len(corners), _NO_INDEX, dtype=np.int64)
     v[owner[slot == 0]] = values[slot == 0]
-    vn[owner[slot == 2]] = values[slot == 2]
+    if not (slot == 2).any():
+        vn = None
+    else:
+        vn[owner[slot == 2]] = values[slot == 2]
     if (v == _NO_INDEX).any():
         bad = corners[np.argmax(v == _NO_INDEX)]
         raise FormatError(f"face corner {chunk.token(bad).decode('latin-1')!r} has no vertex "
@@ -287,14 +291,21 @@ def _state_statements(chunk, kinds, statement_token, value_counts, found: _File)
 def _assembled(found: _File, text: bytes, path: Path, label: str) -> RawMesh:
     warnings: list[str] = []
     positions = np.concatenate(found.positions) if found.positions else np.zeros((0, 3))
+    found.vertex_rows = [len(block) for block in found.positions]
+    found.positions = None  # the concatenated copy replaces the chunks' arrays
     if found.face_count == 0:
         raise ShadelabError(f"has no faces (a point cloud of {len(positions)} points)", label)
     corner_v = np.concatenate(found.corner_v)
-    corner_n = np.concatenate(found.corner_n)
-    sizes = np.concatenate(found.sizes)
+    corner_n = None
+    if any(n is not None for n in found.corner_n):
+        corner_n = np.concatenate([np.full(len(v), _NO_INDEX, dtype=np.int64) if n is None else n
+                                   for v, n in zip(found.corner_v, found.corner_n, strict=True)])
+    found.corner_v = found.corner_n = None  # the concatenated copies replace them
+    sizes = np.concatenate(found.sizes).astype(np.int64)
     face_part = np.concatenate(found.face_part)
     _check_vertex_indices(corner_v, sizes, len(positions), found, text)
     normals = np.concatenate(found.normals) if found.normals else np.zeros((0, 3))
+    found.normals = None
     corner_n = _checked_normal_indices(corner_n, sizes, len(normals), found, text, warnings)
     short = sizes < 3
     if short.any():
@@ -302,7 +313,8 @@ def _assembled(found: _File, text: bytes, path: Path, label: str) -> RawMesh:
         warnings.append(f"skipped {int(short.sum())} faces with fewer than 3 corners "
                         f"(the first at line {first})")
         keep = np.repeat(~short, sizes)
-        corner_v, corner_n = corner_v[keep], corner_n[keep]
+        corner_v = corner_v[keep]
+        corner_n = None if corner_n is None else corner_n[keep]
         face_ids = np.flatnonzero(~short)
         sizes, face_part = sizes[~short], face_part[~short]
     else:
@@ -352,13 +364,15 @@ def _check_vertex_indices(corner_v, sizes, vertex_count, found, text) -> None:
 
 
 def _checked_normal_indices(corner_n, sizes, normal_count, found, text, warnings):
+    if corner_n is None:
+        return None
     given = corner_n != _NO_INDEX
     bad = given & ((corner_n < 0) | (corner_n >= normal_count))
     if bad.any():
         face = int(np.searchsorted(np.cumsum(sizes), int(np.argmax(bad)), side="right"))
         warnings.append(f"line {_face_line(found, text, face)}: a face refers to a normal that "
                         f"is not there (the file has {normal_count}): file normals ignored")
-        return np.full(len(corner_n), -1, dtype=np.int64)
+        return None
     return np.where(given, corner_n, -1)
 
 
@@ -366,10 +380,11 @@ def _triangulated(positions, corner_v, corner_n, sizes):
     """Triangles (vertex and normal indices) in face order, and how many each face gave."""
     tri_counts = sizes - 2
     if (sizes == 3).all():
-        return corner_v.reshape(-1, 3), corner_n.reshape(-1, 3), tri_counts
+        return corner_v.reshape(-1, 3), \
+            None if corner_n is None else corner_n.reshape(-1, 3), tri_counts
     total = int(tri_counts.sum())
     tri_v = np.empty((total, 3), dtype=np.int64)
-    tri_n = np.empty((total, 3), dtype=np.int64)
+    tri_n = None if corner_n is None else np.empty((total, 3), dtype=np.int64)
     corner_offsets = np.cumsum(sizes) - sizes
     tri_offsets = np.cumsum(tri_counts) - tri_counts
     for k in np.unique(sizes):
@@ -382,15 +397,16 @@ def _triangulated(positions, corner_v, corner_n, sizes):
         rows = np.arange(len(faces))[:, None, None]
         slots = (tri_offsets[faces, None] + np.arange(k - 2)).ravel()
         tri_v[slots] = corner_v[corners][rows, local].reshape(-1, 3)
-        tri_n[slots] = corner_n[corners][rows, local].reshape(-1, 3)
+        if tri_n is not None:
+            tri_n[slots] = corner_n[corners][rows, local].reshape(-1, 3)
     return tri_v, tri_n, tri_counts
 
 
 def _file_colors(found: _File, warnings: list[str]):
     if all(colors is None for colors in found.colors):
         return None
-    rows = [(np.full((len(p), 3), np.nan), np.zeros(len(p), dtype=bool)) if c is None else c
-            for p, c in zip(found.positions, found.colors, strict=True)]
+    rows = [(np.full((n, 3), np.nan), np.zeros(n, dtype=bool)) if c is None else c
+            for n, c in zip(found.vertex_rows, found.colors, strict=True)]
     colors = np.concatenate([values for values, _ in rows])
     given = np.concatenate([mask for _, mask in rows])
     missing = int((~given).sum())
@@ -444,7 +460,8 @@ def _parts(found, positions, normals, colors, materials, tri_v, tri_n, tri_part,
     parts, unknown = [], {}
     for part, key in enumerate(keys):
         chosen = slice(None) if order is None else order[bounds[part]:bounds[part + 1]]
-        faces_v, faces_n = tri_v[chosen], tri_n[chosen]
+        faces_v = tri_v[chosen]
+        faces_n = None if tri_n is None else tri_n[chosen]
         if len(faces_v) == 0:
             continue
         material = materials.get(key[2]) if key[2] is not None else None
@@ -469,7 +486,7 @@ def _parts(found, positions, normals, colors, materials, tri_v, tri_n, tri_part,
 def _compacted(faces_v, faces_n, vertex_count, normal_count):
     """A part's own vertices: (file vertex ids, file normal ids or None, faces into them). A
     vertex used with two different normals becomes two vertices."""
-    if (faces_n < 0).all():
+    if faces_n is None or (faces_n < 0).all():
         ids, local = _used(faces_v, vertex_count)
         return ids, None, local
     normal_of = np.full(vertex_count, -2, dtype=np.int64)

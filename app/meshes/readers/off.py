@@ -94,7 +94,7 @@ def _values(text: bytes):
             raise FormatError(f"{chunk.buf[starts[bad]:ends[bad]].tobytes().decode('latin-1')!r}"
                               " is not a number", chunk.first_line + int(chunk_lines[bad]))
         values.append(parsed)
-        lines.append((chunk.first_line + chunk_lines).astype(np.int64))
+        lines.append((chunk.first_line + chunk_lines).astype(np.int32))
     if header is None:
         raise FormatError("does not start with an OFF header")
     return np.concatenate(values), np.concatenate(lines), header
@@ -192,37 +192,38 @@ def _walked(values, lines, first, count):
     """Face records read one by one: across line breaks, or back to back on one line."""
     polygons, extra = [], False
     position, end = first, len(values)
-    stream = values.tolist()
-    line_of = lines.tolist()
+    stream, line_of = values, lines  # read element by element (no Python list copies)
     plain = _plain_stream(stream, first, count)
     for _ in range(count):
         if position >= end:
             raise FormatError(f"declares {count} faces but ends after {len(polygons)} "
                               "(truncated?)")
-        size = stream[position]
-        if size != int(size) or size < 0 or position + 1 + size > end:
+        size = float(stream[position])
+        if not np.isfinite(size) or size != int(size) or size < 0 or position + 1 + size > end:
             raise FormatError(f"a face record starts with {size:g}, not a corner count",
-                              line_of[position])
+                              int(line_of[position]))
         size = int(size)
         polygons.append(_indices(np.asarray(stream[position + 1:position + 1 + size]),
                                  lines[position:position + 1]))
         position += 1 + size
         if not plain:  # the rest of the record's last line is its colour
-            last_line = line_of[position - 1]
+            last_line = int(line_of[position - 1])
             while position < end and line_of[position] == last_line:
                 position += 1
                 extra = True
     return polygons, extra
 
 
-def _plain_stream(stream: list, first: int, count: int) -> bool:
+def _plain_stream(stream: np.ndarray, first: int, count: int) -> bool:
     """True if the records, read as a plain stream of numbers, end exactly at the file's end."""
     position = first
     for _ in range(count):
-        if position >= len(stream) or stream[position] != int(stream[position]) \
-                or stream[position] < 0:
+        if position >= len(stream):
             return False
-        position += 1 + int(stream[position])
+        size = float(stream[position])
+        if not np.isfinite(size) or size != int(size) or size < 0:
+            return False
+        position += 1 + int(size)
     return position == len(stream)
 
 

@@ -369,7 +369,7 @@ def _ascii_values(data: bytes, body: int):
             continue
         parts.append(values)
         firsts.append(begins + total)
-        counts.append(np.diff(np.append(begins, len(values))))
+        counts.append(np.diff(np.append(begins, len(values))).astype(np.int32))
         total += len(values)
     if not parts:
         empty = np.zeros(0, dtype=np.int64)

@@ -19,7 +19,8 @@ import numpy as np
 from app.meshes.readers.errors import FormatError
 
 CHUNK_BYTES = 1 << 20
-MAX_LINE_BYTES = 16 << 20  # a longer line is refused (all-blank stretches excepted)
+MAX_LINE_BYTES = 4 << 20  # a longer line is refused (all-blank stretches excepted)
+_ZERO8 = np.zeros(1, dtype=np.int8)  # keeps a concatenation with an int8 mask int8
 _NEWLINE, _HASH, _BACKSLASH = ord("\n"), ord("#"), ord("\\")
 _BOMS = [(codecs.BOM_UTF32_LE, "utf-32-le"), (codecs.BOM_UTF32_BE, "utf-32-be"),
          (codecs.BOM_UTF8, "utf-8"), (codecs.BOM_UTF16_LE, "utf-16-le"),
@@ -133,7 +134,7 @@ def tokenised(raw: bytes, first_line: int = 1, comments: bool = True,
             raw = joined
     buf = np.frombuffer(raw, dtype=np.uint8)
     solid = buf > 32
-    edges = np.diff(np.concatenate(([0], solid.view(np.int8), [0])))
+    edges = np.diff(np.concatenate((_ZERO8, solid.view(np.int8), _ZERO8)))
     starts = np.flatnonzero(edges == 1)
     ends = np.flatnonzero(edges == -1)
     newlines = np.flatnonzero(buf == _NEWLINE)
