@@ -35,23 +35,29 @@ def triangulate_faces(positions: np.ndarray, polygons) -> np.ndarray:
 
     PolygonError.index is the face's position in `polygons`.
     """
-    if isinstance(polygons, np.ndarray) and polygons.ndim == 2 and polygons.dtype != object:
-        lengths = np.full(len(polygons), polygons.shape[1])
+    uniform = isinstance(polygons, np.ndarray) and polygons.ndim == 2 \
+        and polygons.dtype != object
+    if uniform:
+        sizes = [polygons.shape[1]] if len(polygons) else []
     else:
         lengths = np.fromiter(map(len, polygons), dtype=np.int64, count=len(polygons))
+        sizes = np.unique(lengths)
     triangles = []
-    for k in np.unique(lengths):  # one vectorised batch per polygon size
-        face_ids = np.flatnonzero(lengths == k)
+    for k in sizes:  # one vectorised batch per polygon size
+        face_ids = np.arange(len(polygons)) if uniform else np.flatnonzero(lengths == k)
         if k < 3:
             raise PolygonError(int(face_ids[0]), f"a face has {k} corners (at least 3 needed)")
-        if isinstance(polygons, np.ndarray) and polygons.ndim == 2:
-            batch = polygons[face_ids].astype(np.int64)
+        if uniform:
+            batch = polygons.astype(np.int64, copy=False)
         else:  # ragged input: one step per face of this size, as the reader that made it did
             batch = np.array([polygons[i] for i in face_ids], dtype=np.int64).reshape(-1, k)
         outside = ((batch < 0) | (batch >= len(positions))).any(axis=1)
         if outside.any():
             raise PolygonError(int(face_ids[np.argmax(outside)]),
                                f"a face refers to a vertex outside 0..{len(positions) - 1}")
+        if k == 3:  # triangles as they are
+            triangles.append(batch)
+            continue
         try:
             local, _ = triangulate_polygons(positions[batch])
         except PolygonError as exc:

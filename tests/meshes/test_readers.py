@@ -422,13 +422,13 @@ def test_decimal_parsing_is_bit_identical_to_float():
         else:
             assert good and struct.pack("<d", value) == struct.pack("<d", float(token)) or (
                 np.isnan(value) and token == b"nan"), token
-    ints = [b"1", b"-12", b"+7", b"123456789012345678", b"1.0", b"-", b"1234567890123456789"]
+    ints = [b"1", b"-12", b"+7", b"123456789012345", b"1.0", b"-", b"1234567890123456"]
     buf = np.frombuffer(b" ".join(ints), np.uint8)
     lengths = np.array([len(t) for t in ints])
     starts = np.concatenate([[0], np.cumsum(lengths + 1)[:-1]])
     values, ok = parse_ints(buf, starts, starts + lengths)
     assert ok.tolist() == [True, True, True, True, False, False, False]
-    assert values[:4].tolist() == [1, -12, 7, 123456789012345678]
+    assert values[:4].tolist() == [1, -12, 7, 123456789012345]
 
 
 # --- info and imports --------------------------------------------------------------------------

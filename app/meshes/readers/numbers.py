@@ -27,6 +27,7 @@ _DIGIT0 = np.uint8(ord("0"))
 _DOT, _PLUS, _MINUS, _SLASH, _E = (ord(c) for c in ".+-/e")
 _BYTE_MASKS = np.array([(1 << (8 * k)) - 1 for k in range(9)], dtype=np.uint64)
 _ZERO8 = np.zeros(1, dtype=np.int8)  # keeps a concatenation with an int8 mask int8
+_INT_DIGITS = 15  # integers (indices, counts) of up to 15 digits: exact in float64
 _LAYOUT_GROUPS = 24  # the most common layouts read as fixed groups
 _MIN_GROUP = 32  # a layout with fewer tokens joins the general pass
 
@@ -54,31 +55,36 @@ def parse_floats(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray):
 
 
 def parse_ints(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray):
-    """(values int64, ok bool) for optionally signed decimal integers of up to 18 digits."""
+    """(values int64, ok bool) for optionally signed decimal integers of up to 15 digits.
+
+    Each token is read right-aligned: the window of bytes that ends where it ends puts its
+    last digit in the last column, so column j weighs 10**(width-1-j) for every token, and
+    one dot product of the masked digit table gives all the values (exactly: integers below
+    2**53 in float64)."""
     starts = np.asarray(starts, dtype=np.int64)
-    lengths = np.asarray(ends, dtype=np.int64) - starts
+    ends = np.asarray(ends, dtype=np.int64)
+    lengths = ends - starts
     count = len(starts)
-    values = np.zeros(count, dtype=np.int64)
-    ok = np.zeros(count, dtype=bool)
-    short = np.flatnonzero((lengths > 0) & (lengths <= MAX_MANTISSA_DIGITS + 1))
-    if len(short) == 0:
-        return values, ok
-    width = int(lengths[short].max())
-    padded = np.concatenate([buf, np.full(width, 32, dtype=np.uint8)])
-    table = np.lib.stride_tricks.sliding_window_view(padded, width)[starts[short]]
-    first = table[:, 0]
+    if count == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=bool)
+    first = buf[starts]
     negative = first == _MINUS
     signed = negative | (first == _PLUS)
-    key = np.where(lengths[short] - signed <= MAX_MANTISSA_DIGITS,
-                   lengths[short] | (signed.astype(np.int64) << 5), -1)
-    for rows, layout in _layout_groups(key, min_group=1, groups=64):
-        length, sign = layout & 31, layout >> 5
-        if length <= sign:
-            continue  # a lone sign
-        magnitude, good = _digit_value(table[rows, sign:length], exact_int=True)
-        values[short[rows]] = np.where(negative[rows], -magnitude, magnitude)
-        ok[short[rows]] = good
-    return values, ok
+    digits_count = lengths - signed
+    width = int(min(lengths.max(), _INT_DIGITS + 1))
+    padded = np.concatenate([np.zeros(width, dtype=np.uint8), buf])
+    table = np.lib.stride_tricks.sliding_window_view(padded, width)[ends]  # ends at `end`
+    in_number = np.arange(width) >= (width - np.minimum(digits_count, width))[:, None]
+    digits = np.where(in_number, table - _DIGIT0, 0)
+    ok = (digits_count > 0) & (digits_count <= _INT_DIGITS)
+    not_digit = digits > 9
+    if not_digit.any():  # only then the slower row by row test
+        ok &= ~not_digit.any(axis=1)
+    # float32 holds every integer below 2**24 exactly: indices of up to 7 digits
+    real = np.float32 if width <= 7 else np.float64
+    weights = (10.0 ** np.arange(width - 1, -1, -1)).astype(real)
+    magnitude = (digits.astype(real) @ weights).astype(np.int64)
+    return np.where(negative, -magnitude, magnitude), ok
 
 
 def split_fields(buf: np.ndarray, starts: np.ndarray, ends: np.ndarray, separator: int):

@@ -137,8 +137,9 @@ def tokenised(raw: bytes, first_line: int = 1, comments: bool = True,
     edges = np.diff(np.concatenate((_ZERO8, solid.view(np.int8), _ZERO8)))
     starts = np.flatnonzero(edges == 1)
     ends = np.flatnonzero(edges == -1)
-    newlines = np.flatnonzero(buf == _NEWLINE)
-    line = np.searchsorted(newlines, starts)
+    is_newline = buf == _NEWLINE
+    newlines = np.flatnonzero(is_newline)
+    line = np.cumsum(is_newline, dtype=np.int32)[starts]  # newlines before each token
     physical = None
     if comments and _HASH in buf:
         starts, ends, line = _without_comments(buf, starts, ends, line, newlines)
