@@ -57,10 +57,14 @@ class RawMesh:
 
     @property
     def positions(self) -> np.ndarray:
+        if len(self.parts) == 1:  # no copy of a single part's arrays
+            return np.asarray(self.parts[0].positions)
         return np.concatenate([part.positions for part in self.parts])
 
     @property
     def faces(self) -> np.ndarray:
+        if len(self.parts) == 1:
+            return np.asarray(self.parts[0].faces, np.int64)
         offsets = np.cumsum([0] + [len(part.positions) for part in self.parts[:-1]])
         return np.concatenate([np.asarray(part.faces, np.int64) + offset
                                for part, offset in zip(self.parts, offsets, strict=True)])
