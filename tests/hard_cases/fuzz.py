@@ -37,6 +37,15 @@ CHILD_ADDRESS_SPACE = 4 << 30
 GUARD_HEADROOM = 3 << 30
 
 
+def hypothesis_settings():
+    """The fuzz strategies' budget: FUZZ_EXAMPLES examples, reproducible, no deadline."""
+    from hypothesis import HealthCheck, settings
+
+    return settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True,
+                    database=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
 class Hang(BaseException):
     """Raised by the alarm in an in-process run; BaseException, so main() cannot swallow it."""
 

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import event, given
 from hypothesis import strategies as st
 
 from app.errors import ShadelabError
@@ -25,8 +25,8 @@ from app.meshes.files import read_mesh_file
 from app.meshes.parts import LIGHTING_KINDS
 from app.scene import MAX_INTENSITY, MAX_SHININESS
 from tests.hard_cases.fuzz import (
-    FUZZ_EXAMPLES,
     check,
+    hypothesis_settings,
     memory_guard,
     prepare_output,
     render_args,
@@ -35,8 +35,7 @@ from tests.hard_cases.fuzz import (
 
 pytestmark = pytest.mark.gl
 
-SETTINGS = settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+SETTINGS = hypothesis_settings()
 KEYS = ["newmtl", "Ka", "Kd", "Ks", "Ns", "illum", "Ke", "d", "Tr", "Ni", "map_Kd", "bsdf",
         "kd", "NS", "#", ""]
 VALUES = ["0", "1", "0.5", "-1", "255", "1e6", "1e7", "nan", "-inf", "1e400", "x", "1,5",

@@ -17,15 +17,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import event, given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from app.errors import ShadelabError
 from app.meshes import ZERO_AREA_SINE, mesh_from_arrays, prepare_mesh
 from tests.hard_cases.fuzz import (
-    FUZZ_EXAMPLES,
     check,
+    hypothesis_settings,
     memory_guard,
     prepare_output,
     render_args,
@@ -34,8 +34,7 @@ from tests.hard_cases.fuzz import (
 
 pytestmark = pytest.mark.gl
 
-SETTINGS = settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+SETTINGS = hypothesis_settings()
 SPECIAL = [math.nan, math.inf, -math.inf, 1e300, -1e300, 1e18, -1e18, 1e19, 5e-324, 1e-30, 0.0,
            -0.0, 1e6, 1e-6]
 HUGE_ROWS = 10 ** 9

@@ -115,12 +115,16 @@ def _kinds(chunk, statement_token: np.ndarray) -> np.ndarray:
     return kinds
 
 
-def _numbers_or_error(chunk, tokens: np.ndarray, what: str) -> np.ndarray:
+def _numbers_or_error(chunk, tokens, statements, counts, what: str) -> np.ndarray:
+    """The numbers of some statements, each of which must hold at least 3."""
     values, ok = parse_floats(chunk.buf, chunk.starts[tokens], chunk.ends[tokens])
     if not ok.all():
         bad = tokens[np.argmin(ok)]
         raise FormatError(f"{chunk.token(bad).decode('latin-1')!r} in a {what} line is not a "
                           "number", chunk.line_number(bad))
+    if (counts < 3).any():
+        bad = statements[np.argmax(counts < 3)]
+        raise FormatError(f"a {what} line does not hold 3 numbers", chunk.line_number(bad))
     return values
 
 
@@ -133,10 +137,7 @@ def _rows(values: np.ndarray, counts: np.ndarray, columns: int):
 
 
 def _vertices(chunk, tokens, statements, counts, found: _File) -> None:
-    values = _numbers_or_error(chunk, tokens, "vertex")
-    if (counts < 3).any():
-        bad = statements[np.argmax(counts < 3)]
-        raise FormatError("a vertex line does not hold 3 numbers", chunk.line_number(bad))
+    values = _numbers_or_error(chunk, tokens, statements, counts, "vertex")
     found.positions.append(_rows(values, counts, 3))
     colored = counts >= 6  # x y z r g b, as MeshLab and others write (a w would come 4th)
     if colored.any():
@@ -149,10 +150,7 @@ def _vertices(chunk, tokens, statements, counts, found: _File) -> None:
 
 
 def _normals(chunk, tokens, statements, counts, found: _File) -> None:
-    values = _numbers_or_error(chunk, tokens, "normal")
-    if (counts < 3).any():
-        bad = statements[np.argmax(counts < 3)]
-        raise FormatError("a normal (vn) line does not hold 3 numbers", chunk.line_number(bad))
+    values = _numbers_or_error(chunk, tokens, statements, counts, "normal (vn)")
     found.normals.append(_rows(values, counts, 3))
 
 
