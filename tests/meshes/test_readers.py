@@ -233,6 +233,16 @@ def test_missing_mtl_and_unknown_material_are_warnings(tmp_path):
     assert any("materials not in any library" in w and "'a'" in w for w in raw.warnings)
 
 
+def test_several_libraries_on_one_mtllib_line(tmp_path):
+    write(tmp_path, "one.mtl", "newmtl a\nKd 1 0 0\n")
+    write(tmp_path, "two.mtl", "newmtl b\nKd 0 1 0\n")
+    text = "mtllib one.mtl two.mtl gone.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\n" \
+           "usemtl b\nf 1 3 2\n"
+    raw = read_mesh_file(write(tmp_path, "m.obj", text))
+    assert [part.material.kd for part in raw.parts] == [(1.0, 0.0, 0.0), (0.0, 1.0, 0.0)]
+    assert any("'gone.mtl' is not there" in w for w in raw.warnings)
+
+
 def test_mtl_that_is_not_a_regular_file_is_a_warning(tmp_path):
     (tmp_path / "lib.mtl").mkdir()
     raw = obj_with_materials(tmp_path, None)

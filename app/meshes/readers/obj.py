@@ -419,26 +419,27 @@ def _file_colors(found: _File, warnings: list[str]):
 
 
 def _materials(found: _File, path: Path, label: str, warnings: list[str]) -> dict:
+    """Every library the file names: the whole `mtllib` text as one file name if there is
+    such a file (names with spaces), else each word a file name."""
     materials: dict = {}
     for line, written in found.libraries:
-        names = [written] + (written.split() if " " in written else [])
+        whole = path.parent / written.replace("\\", "/")
+        names = [written] if whole.is_file() or " " not in written else written.split()
         for name in names:
             candidate = path.parent / name.replace("\\", "/")
-            if candidate.is_file():
-                break
-        else:
-            warnings.append(f"line {line}: material library {written!r} is not there: its "
-                            "parts use the default material")
-            continue
-        try:
-            data = companion_bytes(candidate)
-        except ShadelabError as exc:
-            warnings.append(f"line {line}: material library {written!r} cannot be read "
-                            f"({exc.detail}): its parts use the default material")
-            continue
-        found_here, notes = read_mtl(data, candidate.name)
-        materials.update(found_here)
-        warnings += notes
+            if not candidate.is_file() and not candidate.exists():
+                warnings.append(f"line {line}: material library {name!r} is not there: its "
+                                "parts use the default material")
+                continue
+            try:
+                data = companion_bytes(candidate)
+            except ShadelabError as exc:
+                warnings.append(f"line {line}: material library {name!r} cannot be read "
+                                f"({exc.detail}): its parts use the default material")
+                continue
+            found_here, notes = read_mtl(data, candidate.name)
+            materials.update(found_here)
+            warnings += notes
     return materials
 
 
