@@ -292,7 +292,11 @@ def _assembled(found: _File, text: bytes, path: Path, label: str) -> RawMesh:
     found.vertex_rows = [len(block) for block in found.positions]
     found.positions = None  # the concatenated copy replaces the chunks' arrays
     if found.face_count == 0:
-        raise ShadelabError(f"has no faces (a point cloud of {len(positions)} points)", label)
+        lines, points = found.counts.get(L, 0), found.counts.get(P, 0)
+        drawn = f", {lines} line and {points} point elements: shadelab draws faces" \
+            if lines or points else ""
+        raise ShadelabError(f"has no faces (a point cloud of {len(positions)} points{drawn})",
+                            label)
     corner_v = np.concatenate(found.corner_v)
     corner_n = None
     if any(n is not None for n in found.corner_n):
