@@ -1,6 +1,6 @@
 """shadelab's mesh readers against trimesh on the same files: time and peak memory.
 
-    python benchmarks/bench_readers.py [--meshes ico3,ico5,ico7] [--rounds 5]
+    python benchmarks/bench_readers.py [--meshes ico3,ico5,ico7] [--large ico8] [--rounds 5]
                                        [--memory-sizes 16,64,256] [--skip-speed] [--skip-memory]
 
 Speed: every file is read by a fresh child process per (file, reader, round), as a user's
@@ -12,7 +12,9 @@ process=False, force="mesh")` (its own minimal path: no validation, no normals).
 
 The files: the floor's icospheres (`make_meshes.py` in ../shared/tools/floor, from
 $PEERBENCH_MESH_DIR) as binary PLY and OBJ when present, else icospheres generated here; from
-each, this script writes the same mesh as ASCII PLY, binary and ASCII STL and OFF.
+each of --meshes, this script writes the same mesh as ASCII PLY, binary and ASCII STL and
+OFF; the --large ones are read only as the floor's binary PLY and OBJ (their ASCII STL would
+be hundreds of MB).
 
 Memory: the peak RSS of a child that reads a text file (OBJ, OFF, ASCII PLY, ASCII STL) minus
 the same child's RSS before reading, divided by the file size: the readers' stated multiple
@@ -84,7 +86,7 @@ def child(reader: str, path: Path) -> dict:
     return json.loads(result.stdout.strip().splitlines()[-1])
 
 
-def icosphere_files(names: list[str], folder: Path) -> dict[str, dict[str, Path]]:
+def icosphere_files(names: list[str], folder: Path, convert: bool = True):
     """{mesh name: {format: path}}: the floor's PLY/OBJ and this script's conversions."""
     import trimesh
 
@@ -101,6 +103,10 @@ def icosphere_files(names: list[str], folder: Path) -> dict[str, dict[str, Path]
             formats["ply (binary)"].write_bytes(trimesh.exchange.ply.export_ply(mesh))
             formats["obj"].write_text(trimesh.exchange.obj.export_obj(
                 mesh, include_normals=False, include_color=False, include_texture=False))
+        if not convert:
+            files[name] = formats
+            print(f"  {name}: {len(mesh.faces)} faces (binary PLY and OBJ only)", flush=True)
+            continue
         conversions = {
             "ply (ascii)": (".ascii.ply", lambda m: trimesh.exchange.ply.export_ply(
                 m, encoding="ascii", vertex_normal=False)),
@@ -200,6 +206,8 @@ def memory(files, text_meshes) -> list[dict]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--meshes", default="ico3,ico5,ico7")
+    parser.add_argument("--large", default="ico8",
+                        help="meshes read only as binary PLY and OBJ ('' for none)")
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--memory-sizes", default="16,64,256",
                         help="sizes in MiB of the all-zero files")
@@ -215,8 +223,9 @@ def main() -> int:
     with tempfile.TemporaryDirectory(prefix="shadelab-bench-readers-") as tmp:
         folder = Path(tmp)
         files = icosphere_files(args.meshes.split(","), folder)
+        large = icosphere_files([n for n in args.large.split(",") if n], folder, convert=False)
         if not args.skip_speed:
-            results["speed"] = speed(files, args.rounds)
+            results["speed"] = speed({**files, **large}, args.rounds)
             print_speed(results["speed"], args.rounds)
         if not args.skip_memory:
             largest = list(files)[-1]
