@@ -18,11 +18,15 @@ from __future__ import annotations
 import numpy as np
 
 MAX_MANTISSA_DIGITS = 18  # 10**18 < 2**63: the digits accumulate in an int64 without overflow
-_TABLE_WIDTH = 16
+_TABLE_WIDTH = 24  # three 64-bit words: Python's 17-digit repr with sign and exponent fits
 MAX_FIXED_LENGTH = _TABLE_WIDTH  # longer tokens take the general pass
 _EXACT_MANTISSA = 2 ** 53
 _EXACT_POWER = 22  # 10**22 is the largest power of ten a float64 holds exactly
 _POWERS = 10.0 ** np.arange(_EXACT_POWER + 1)
+_EXTENDED_POWER = 27  # 10**27 = 2**27 * 5**27 and 5**27 < 2**64: exact in the x87 format
+_EXTENDED = np.finfo(np.longdouble).nmant >= 63  # x86's 80-bit long double (or wider)
+_LONG_POWERS = np.cumprod(np.concatenate([[1], np.full(_EXTENDED_POWER, 10)]).astype(
+    np.longdouble))  # by multiplication in long double: each power exact
 _DIGIT0 = np.uint8(ord("0"))
 _DOT, _PLUS, _MINUS, _SLASH, _E = (ord(c) for c in ".+-/e")
 _BYTE_MASKS = np.array([(1 << (8 * k)) - 1 for k in range(9)], dtype=np.uint64)
@@ -146,15 +150,15 @@ def _sign(buf: np.ndarray, starts: np.ndarray):
 
 
 def _layouts(buf: np.ndarray, starts: np.ndarray, lengths: np.ndarray):
-    """Each token's bytes as a row of a (n, 16) table (zero past its end), and its layout key:
+    """Each token's bytes as a row of a (n, 24) table (zero past its end), and its layout key:
     length, sign, offsets of the point and of the exponent mark, exponent sign (-1: a token
-    with two points or two exponent marks). The table is read as two 64-bit words per row
+    with two points or two exponent marks). The table is read as three 64-bit words per row
     so that finding the point and the 'e' costs a few word operations per token."""
     padded = np.concatenate([buf, np.zeros(_TABLE_WIDTH, dtype=np.uint8)])
     table = np.lib.stride_tricks.sliding_window_view(padded, _TABLE_WIDTH)[starts]
     words = table.view("<u8")
-    words[:, 0] &= _BYTE_MASKS[np.minimum(lengths, 8)]
-    words[:, 1] &= _BYTE_MASKS[np.clip(lengths - 8, 0, 8)]
+    for word in range(_TABLE_WIDTH // 8):  # zero the bytes past each token's end
+        words[:, word] &= _BYTE_MASKS[np.clip(lengths - 8 * word, 0, 8)]
     dot, dots = _first_byte(words, _repeat_byte(_DOT), 0)
     e, es = _first_byte(words, _repeat_byte(_E), _repeat_byte(32))
     first = table[:, 0]
@@ -171,12 +175,12 @@ def _repeat_byte(value: int) -> np.uint64:
 
 
 def _first_byte(words: np.ndarray, pattern: np.uint64, fold: np.uint64):
-    """Per row of two words: the first byte offset equal to `pattern`'s byte after OR-ing
+    """Per row of words: the first byte offset equal to `pattern`'s byte after OR-ing
     `fold` (-1 if none), and how many bytes are."""
     low7 = np.uint64(0x7F7F7F7F7F7F7F7F)
     first = np.full(len(words), -1, dtype=np.int64)
     count = np.zeros(len(words), dtype=np.int64)
-    for half in (1, 0):  # the low word last, so its first match wins
+    for half in range(words.shape[1] - 1, -1, -1):  # the low word last: its match wins
         x = (words[:, half] | fold) ^ pattern
         zero = ~(((x & low7) + low7) | x | low7)  # 0x80 in each byte of x that is zero
         count += np.bitwise_count(zero)
@@ -227,8 +231,7 @@ def _fixed_layout(table: np.ndarray, layout: int):
 def _digit_value(columns: np.ndarray, exact_int: bool = False):
     """The integer each row of digit characters spells, and whether every character is a
     digit. Up to 15 digits one float64 dot product is exact (every product and partial sum is
-    an integer below 2**53); longer rows accumulate in int64. As floats (the default), a
-    value beyond 2**53 is -1: float() reads those exactly."""
+    an integer below 2**53); longer rows accumulate in int64 (up to 18 digits)."""
     digits = columns - _DIGIT0
     good = (digits <= 9).all(axis=1)
     width = columns.shape[1]
@@ -238,9 +241,7 @@ def _digit_value(columns: np.ndarray, exact_int: bool = False):
     value = np.zeros(len(columns), dtype=np.int64)
     for column in range(width):
         value = value * 10 + digits[:, column]
-    if exact_int:
-        return value, good
-    return np.where(value <= _EXACT_MANTISSA, value, -1).astype(np.float64), good
+    return value, good
 
 
 def _general(buf, starts, lengths):
@@ -285,19 +286,43 @@ def _general(buf, starts, lengths):
     bad |= (digits == 0) | ((phase >= 2) & (exponent_digits == 0)) \
         | (digits > MAX_MANTISSA_DIGITS) | (exponent_digits > 6)
     power = np.where(exponent_negative, -exponent, exponent) - fraction
-    mantissa = np.where(mantissa <= _EXACT_MANTISSA, mantissa, -1).astype(np.float64)
     return _scaled(mantissa, power, negative), ~bad
 
 
 def _scaled(mantissa: np.ndarray, power, negative: np.ndarray) -> np.ndarray:
-    """mantissa * 10**power, correctly rounded where the fast path applies (else NaN): an
-    exact integer mantissa <= 2**53 and |power| <= 22. A mantissa of -1 marks one too long."""
-    power = np.asarray(power, dtype=np.int64)
-    exact = (mantissa >= 0) & (np.abs(power) <= _EXACT_POWER)
+    """mantissa * 10**power (an exact integer mantissa up to 10**18), correctly rounded, or
+    NaN where neither pass below can promise that (float() decides those).
+
+    Fast path: mantissa <= 2**53 and |power| <= 22, one correctly rounded IEEE operation.
+    Longer mantissas (the 17 digits of Python's repr, numpy-stl, trimesh) and powers up to
+    27: one operation in the x87 80-bit format, where both operands are exact and the result
+    is within 2**-64 of the true value; rounding that to float64 is correct unless the
+    result lies within that error of a halfway point between two float64s, which is checked
+    (those few go to float())."""
+    mantissa = np.asarray(mantissa)
+    power = np.broadcast_to(np.asarray(power, dtype=np.int64), mantissa.shape)
+    fast = (mantissa >= 0) & (mantissa <= _EXACT_MANTISSA) & (np.abs(power) <= _EXACT_POWER)
     scale = _POWERS[np.minimum(np.abs(power), _EXACT_POWER)]
-    magnitude = np.where(power >= 0, mantissa * scale, mantissa / scale)
-    magnitude = np.where(exact, magnitude, np.nan)
+    exact_mantissa = np.where(fast, mantissa, 0).astype(np.float64)
+    magnitude = np.where(fast, np.where(power >= 0, exact_mantissa * scale,
+                                        exact_mantissa / scale), np.nan)
+    extended = ~fast & (mantissa >= 0) & (np.abs(power) <= _EXTENDED_POWER)
+    if _EXTENDED and extended.any():
+        magnitude[extended] = _extended_scaled(mantissa[extended], power[extended])
     return np.where(negative, -magnitude, magnitude)
+
+
+def _extended_scaled(mantissa: np.ndarray, power: np.ndarray) -> np.ndarray:
+    wide = mantissa.astype(np.longdouble)  # exact: at most 10**18 < 2**63
+    scale = _LONG_POWERS[np.abs(power)]
+    result = np.where(power >= 0, wide * scale, wide / scale)
+    rounded = result.astype(np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ulp = np.spacing(rounded).astype(np.longdouble)
+        offset = np.abs((result - rounded.astype(np.longdouble)) / ulp)
+    halfway = np.abs(offset - 0.5) < 2.0 ** -8  # the 80-bit result's error is ~2**-12 ulp
+    return np.where(halfway | ~np.isfinite(rounded) | (rounded == 0) & (mantissa != 0),
+                    np.nan, rounded)
 
 
 def _with_fallback(buf, starts, lengths, values, ok):
