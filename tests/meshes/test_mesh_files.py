@@ -219,7 +219,10 @@ PLY_HEADER = ("ply\nformat {fmt} 1.0\nelement vertex {v}\nproperty float x\nprop
     ("garbage.glb", b"glTF" + bytes(range(200)), "not a readable GLB file"),
     ("garbage.gltf", b"{ not json", "not a readable GLTF file"),
     ("lost_buffer.gltf", '{"asset": {"version": "2.0"}, "buffers": [{"uri": "gone.bin", '
-     '"byteLength": 10}], "meshes": []}', "refers to a file that is not there: gone.bin"),
+     '"byteLength": 36}], "bufferViews": [{"buffer": 0, "byteLength": 36}], "accessors": '
+     '[{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}], "meshes": '
+     '[{"primitives": [{"attributes": {"POSITION": 0}}]}]}',
+     "refers to a file that is not there: gone.bin"),
     ("truncated.stl", binary_stl(10)[:-7], "declares 10 facets"),
     ("billion.stl", binary_stl(2, declared=10**9), "declares 1000000000 facets"),
     ("billion.ply", PLY_HEADER.format(fmt="binary_little_endian", v=3, f=10**9)
