@@ -17,15 +17,17 @@ import trimesh
 
 from app.errors import ShadelabError
 from app.meshes.bezier_patches import PatchError, read_patches
+from app.meshes.ctm import CtmError
 from app.meshes.formats import DRACO, refuse_draco, refuse_unreadable
 from app.meshes.gltf import DracoNeeded, GltfError, GltfUnsupported, read_gltf
 from app.meshes.limits import SizeError, check_ply, stl_is_binary
 from app.meshes.obj_text import ObjTextError, fixed_obj_text
 from app.meshes.off_reader import OffError, read_off
+from app.meshes.parser_errors import described
 from app.meshes.parts import RawMesh, single_part
 from app.meshes.polygons import PolygonError, triangulate_faces
 from app.meshes.scenes import read_scene, scene_mesh
-from app.meshes.trimesh_log import captured_log, first_line, useful
+from app.meshes.trimesh_log import captured_log, useful
 
 
 def read_mesh_file(spec: str) -> RawMesh:
@@ -46,14 +48,15 @@ def read_mesh_file(spec: str) -> RawMesh:
             raise ShadelabError(str(exc), spec) from None
         except MemoryError:
             raise ShadelabError("is too large to load (out of memory)", spec) from None
-        except (SizeError, OffError, ObjTextError, PolygonError, PatchError, GltfError) as exc:
+        except (SizeError, OffError, ObjTextError, PolygonError, PatchError, GltfError,
+                CtmError) as exc:
             raise ShadelabError(f"not a readable {kind.upper()} file: {exc}", spec) from None
         except FileNotFoundError as exc:  # a glTF/OBJ names a buffer or file beside it
             raise ShadelabError(f"refers to a file that is not there: {exc.filename or exc}",
                                 spec) from None
         except Exception as exc:  # noqa: BLE001 - a third-party parser fed untrusted bytes
-            raise ShadelabError(f"not a readable {kind.upper()} file "
-                                f"({type(exc).__name__}: {first_line(exc)})", spec) from None
+            raise ShadelabError(f"not a readable {kind.upper()} file: {described(exc, kind)}",
+                                spec) from None
     if any(DRACO in message for message in messages):
         refuse_draco(spec)
     raw.warnings += useful(messages)

@@ -44,7 +44,9 @@ class RawPart:
     faces: np.ndarray  # (F, 3) integer, indices into this part's positions
     normals: np.ndarray | None = None  # (V, 3) per-vertex normals from the file; NaN rows
     #                                    mean "none for this vertex" (recomputed)
-    colors: np.ndarray | None = None  # (V, 3) float64 linear RGB in [0, 1], from the file
+    colors: np.ndarray | None = None  # (V, 3) float64 in [0, 1]: per-vertex kd, as displayed
+    #                                   intensities (glTF's linear colours are encoded first:
+    #                                   docs/materials.md#colours-are-displayed-intensities)
     material: FileMaterial | None = None
 
 

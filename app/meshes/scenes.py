@@ -3,21 +3,37 @@ glTF): every mesh instance of the scene graph, with its node transform, as a par
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
 from app.errors import ShadelabError
+from app.meshes.ctm import check_ctm
 from app.meshes.parts import RawMesh, RawPart
 from app.meshes.placement import placed
+from app.meshes.threemf import (
+    ComponentGraphError,
+    check_component_graph,
+    with_root_build_paths_resolved,
+)
 
 MAX_TRIANGLES = 20_000_000  # after instancing: a small file can repeat a mesh many times
 
 
 def read_scene(data: bytes, path: Path, kind: str) -> RawMesh:
-    # from the path, so a file finds the files it refers to beside it
-    scene = trimesh.load_scene(str(path), file_type=kind, process=False, skip_materials=True)
+    if kind == "ctm":
+        check_ctm(data)
+    if kind == "3mf":  # self-contained (a ZIP archive): read from the bytes, repaired
+        try:
+            check_component_graph(data)
+        except ComponentGraphError as exc:
+            raise ShadelabError(str(exc), str(path)) from None
+        source = io.BytesIO(with_root_build_paths_resolved(data))
+    else:  # from the path, so a file finds the files it refers to beside it
+        source = str(path)
+    scene = trimesh.load_scene(source, file_type=kind, process=False, skip_materials=True)
     return scene_mesh(scene, str(path))
 
 
@@ -33,8 +49,10 @@ def scene_mesh(scene: trimesh.Scene, spec: str) -> RawMesh:
         elif geometry is not None:
             others[type(geometry).__name__] = others.get(type(geometry).__name__, 0) + 1
     if not instances:
-        found = ", ".join(f"{n} {kind}" for kind, n in others.items()) or "no geometry"
-        raise ShadelabError(f"has no faces to draw (found {found}: points or lines only?)", spec)
+        if not others:
+            raise ShadelabError("has no faces to draw (no mesh found in it)", spec)
+        found = ", ".join(f"{n} {kind}" for kind, n in others.items())
+        raise ShadelabError(f"has no faces to draw (found {found}: points or lines only)", spec)
     total = sum(len(geometry.faces) for _, _, geometry in instances)
     if total > MAX_TRIANGLES:
         raise ShadelabError(f"has {total} triangles after instancing; the limit is "

@@ -85,6 +85,9 @@ def numbers(container: dict, key: str, what: str, length: int,
     if not isinstance(value, list) or len(value) != length:
         raise GltfError(f"{what}: {key} must be an array of {length} numbers "
                         f"(found {shown(value)})")
+    if all(type(item) is float for item in value):  # the common case, checked at once
+        if all(map(math.isfinite, value)):
+            return tuple(value)
     return tuple(number({key: item}, key, what) for item in value)
 
 

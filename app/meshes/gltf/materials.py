@@ -36,7 +36,8 @@ MIN_SHININESS, MAX_SHININESS = 1.0, 10_000.0
 def displayed(linear) -> np.ndarray:
     """Linear [0, 1] colour to the displayed (sRGB-encoded) value shadelab shades with."""
     c = np.clip(np.asarray(linear, dtype=np.float64), 0.0, 1.0)
-    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055)
+    encoded = np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1 / 2.4) - 0.055)
+    return np.where(c == 1.0, 1.0, encoded)  # 1.055 - 0.055 rounds below 1
 
 
 def shininess_from_roughness(roughness: float) -> float:

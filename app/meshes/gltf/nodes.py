@@ -11,6 +11,7 @@ multiply instances).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,7 +36,8 @@ def mesh_instances(document: dict, nodes: list[dict], mesh_count: int,
     while stack:
         number, parent_world = stack.pop()
         node = nodes[number]
-        world = parent_world @ local_matrix(node, f"node {number}")
+        local = local_matrix(node, f"node {number}")
+        world = parent_world if local is None else parent_world @ local
         mesh = index(node, "mesh", f"node {number}", mesh_count, "mesh", required=False)
         if mesh is not None:
             instances.append(Instance(number, world, mesh))
@@ -49,26 +51,27 @@ def mesh_instances(document: dict, nodes: list[dict], mesh_count: int,
     return instances
 
 
-def local_matrix(node: dict, what: str) -> np.ndarray:
+def local_matrix(node: dict, what: str) -> np.ndarray | None:
+    """The node's local transform (4, 4); None when it has none (the identity)."""
     if "matrix" in node:
         values = numbers(node, "matrix", what, 16, ())
         return np.array(values, dtype=np.float64).reshape(4, 4).T  # column-major
-    translation = numbers(node, "translation", what, 3, (0.0, 0.0, 0.0))
+    if not ("translation" in node or "rotation" in node or "scale" in node):
+        return None
+    tx, ty, tz = numbers(node, "translation", what, 3, (0.0, 0.0, 0.0))
     x, y, z, w = numbers(node, "rotation", what, 4, (0.0, 0.0, 0.0, 1.0))
-    scale = numbers(node, "scale", what, 3, (1.0, 1.0, 1.0))
-    norm = np.sqrt(x * x + y * y + z * z + w * w)
+    sx, sy, sz = numbers(node, "scale", what, 3, (1.0, 1.0, 1.0))
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
     if not norm > 0:
         raise GltfError(f"{what}: rotation is the zero quaternion (not a rotation)")
     x, y, z, w = x / norm, y / norm, z / norm, w / norm
-    rotation = np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    # T @ R @ diag(S), written out: column j of R scaled by S[j]
+    return np.array([
+        [(1 - 2 * (y * y + z * z)) * sx, 2 * (x * y - z * w) * sy, 2 * (x * z + y * w) * sz, tx],
+        [2 * (x * y + z * w) * sx, (1 - 2 * (x * x + z * z)) * sy, 2 * (y * z - x * w) * sz, ty],
+        [2 * (x * z - y * w) * sx, 2 * (y * z + x * w) * sy, (1 - 2 * (x * x + y * y)) * sz, tz],
+        [0.0, 0.0, 0.0, 1.0],
     ])
-    matrix = np.eye(4)
-    matrix[:3, :3] = rotation * np.array(scale)  # R @ diag(S)
-    matrix[:3, 3] = translation
-    return matrix
 
 
 def _parents(nodes: list[dict]) -> list[int]:
