@@ -40,6 +40,10 @@ def described(exc: BaseException, kind: str) -> str:
     match = re.search(r"CTM_[A-Z_]+", text)
     if match:
         return _CTM_ERRORS.get(match.group(0), f"the OpenCTM reader reports {match.group(0)}")
+    match = re.match(r"index (-?\d+) is out of bounds for axis \d+ with size (\d+)", text)
+    if isinstance(exc, IndexError) and match:  # NumPy indexing vertices by a face's index
+        return (f"index {match.group(1)} is out of bounds: something in it refers to element "
+                f"{match.group(1)} of {match.group(2)} (an index out of range)")
     if isinstance(exc, KeyError):
         return f"something it needs is missing ({text[:80]} is not there)"
     if isinstance(exc, ValueError) and "could not convert" in text:
