@@ -46,7 +46,7 @@ def refuse_unreadable(kind: str, spec: str, own_readers) -> None:
         extra = EXTRAS.get(kind, "formats")
         raise ShadelabError(f"reading '.{kind}' files needs the Python package"
                             f"{'s' if len(missing) > 1 else ''} {names}, which trimesh reads "
-                            f"them with: install it with pip install 'shadelab[{extra}]' "
+                            f"them with: pip install 'shadelab[{extra}]' "
                             f"(or pip install {' '.join(missing)})", spec)
     readable = sorted((set(mesh_loaders) & set(trimesh.available_formats()) | set(own_readers))
                       - faceless - {"stl_ascii"})

@@ -84,6 +84,21 @@ sys.exit(code if code >= 0 else 128 - code)
 """
 
 
+@contextlib.contextmanager
+def hang_alarm(seconds: float):
+    """Raise Hang in this process if the block runs longer than `seconds`."""
+    def alarm(signum, frame):
+        raise Hang(f"no result after {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
 def prepare_output(folder: Path) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     out = folder / "out.npz"

@@ -6,34 +6,17 @@ Measured times per depth: `python benchmarks/bench_gltf.py --depths` (docs/gltf.
 
 from __future__ import annotations
 
-import signal
-from contextlib import contextmanager
-
 import numpy as np
 import pytest
 
 from app.errors import ShadelabError
 from app.meshes import load_mesh
-from tests.hard_cases.fuzz import Hang, memory_guard
+from tests.hard_cases.fuzz import hang_alarm, memory_guard
 from tests.meshes.gltf_builder import node_chain
 
 # 10,000 nodes take ~0.1 s here (docs/gltf.md#nodes); a regression to the super-linear walk
 # (6 s at depth 400, past 180 s at 10,000) trips this on any machine
 ALARM_SECONDS = 20
-
-
-@contextmanager
-def hang_alarm(seconds: float):
-    def alarm(signum, frame):
-        raise Hang(f"no result after {seconds} s")
-
-    previous = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
 
 
 @pytest.mark.parametrize("depth", [1_000, 10_000])
