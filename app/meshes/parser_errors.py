@@ -48,8 +48,7 @@ def described(exc: BaseException, kind: str) -> str:
         return f"something it needs is missing ({text[:80]} is not there)"
     if isinstance(exc, ValueError) and "could not convert" in text:
         return f"a number in it is not a number ({text.rsplit(':', 1)[-1].strip()[:60]})"
-    return (f"it is damaged, or uses a part of the {kind.upper()} format trimesh does not "
-            "read (its reader stopped with an internal error)")
+    return f"it is damaged, or uses a part of the {kind.upper()} format trimesh does not read"
 
 
 _DAE = {"DaeMalformedError": "malformed", "DaeIncompleteError": "incomplete",
