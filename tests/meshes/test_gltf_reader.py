@@ -351,3 +351,11 @@ def test_a_child_listed_as_a_scene_root_is_drawn_once(tmp_path):
     raw = read_mesh_file(str(builder.write_gltf(tmp_path / "twice.gltf")))
     assert len(raw.parts) == 2
     assert any("lists 1 nodes as roots that are children" in w for w in raw.warnings)
+
+
+def test_gpu_instancing_is_said_to_be_unread(tmp_path):
+    builder = square_builder()
+    builder.json["nodes"][0]["extensions"] = {"EXT_mesh_gpu_instancing": {"attributes": {}}}
+    raw = read_mesh_file(str(builder.write_gltf(tmp_path / "instanced.gltf")))
+    assert "EXT_mesh_gpu_instancing is not read: 1 instanced meshes are drawn once each, at " \
+           "their node" in raw.warnings

@@ -31,6 +31,7 @@ from app.meshes.parts import RawMesh, RawPart
 from app.meshes.placement import placed
 
 DRACO = "KHR_draco_mesh_compression"
+GPU_INSTANCING = "EXT_mesh_gpu_instancing"
 MAX_TRIANGLES = 20_000_000  # after instancing: a small glTF can repeat a mesh many times
 MAX_PARTS = 100_000  # mesh instances times primitives
 _VECTOR = ("VEC3",)
@@ -214,6 +215,11 @@ def read_gltf(data: bytes, path: Path) -> RawMesh:
     if skins:
         warnings.append(f"skins are ignored: {skins} skinned mesh instances are drawn unposed, "
                         "with their node's transform")
+    instanced = sum(1 for instance, _ in placed_instances if instance.node >= 0
+                    and GPU_INSTANCING in (nodes[instance.node].get("extensions") or {}))
+    if instanced:
+        warnings.append(f"{GPU_INSTANCING} is not read: {instanced} instanced meshes are drawn "
+                        "once each, at their node")
     if decoder.skipped:
         warnings.append(f"skipped {_skipped(decoder.skipped)}")
     return RawMesh(parts, warnings + decoder.notes + materials.warnings())
