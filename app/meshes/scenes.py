@@ -10,6 +10,7 @@ import numpy as np
 import trimesh
 
 from app.errors import ShadelabError
+from app.limits import MAX_MESH_FACES
 from app.meshes.ctm import check_ctm
 from app.meshes.parts import RawMesh, RawPart
 from app.meshes.placement import placed
@@ -18,8 +19,6 @@ from app.meshes.threemf import (
     check_component_graph,
     with_root_build_paths_resolved,
 )
-
-MAX_TRIANGLES = 20_000_000  # after instancing: a small file can repeat a mesh many times
 
 
 def read_scene(data: bytes, path: Path, kind: str) -> RawMesh:
@@ -54,9 +53,9 @@ def scene_mesh(scene: trimesh.Scene, spec: str) -> RawMesh:
         found = ", ".join(f"{n} {kind}" for kind, n in others.items())
         raise ShadelabError(f"has no faces to draw (found {found}: points or lines only)", spec)
     total = sum(len(geometry.faces) for _, _, geometry in instances)
-    if total > MAX_TRIANGLES:
+    if total > MAX_MESH_FACES:
         raise ShadelabError(f"has {total} triangles after instancing; the limit is "
-                            f"{MAX_TRIANGLES}", spec)
+                            f"{MAX_MESH_FACES}", spec)
     raw = RawMesh([_instance_part(transform, geometry, node)
                    for node, transform, geometry in instances])
     if others:

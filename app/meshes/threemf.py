@@ -13,6 +13,8 @@ from __future__ import annotations
 import io
 import zipfile
 
+from app.limits import MAX_COMPONENT_DEPTH, MAX_MESH_PARTS
+
 PRODUCTION = "http://schemas.microsoft.com/3dmanufacturing/production/2015/06"
 PATH = f"{{{PRODUCTION}}}path"
 
@@ -61,8 +63,6 @@ def with_root_build_paths_resolved(data: bytes) -> bytes:
     return out.getvalue()
 
 
-MAX_COMPONENT_DEPTH = 100  # trimesh's scene graph grows super-linearly: 0.9 s at 100, 5 s at 200
-MAX_INSTANCES = 100_000  # mesh instances the build makes (components multiply them)
 
 
 class ComponentGraphError(ValueError):
@@ -71,7 +71,7 @@ class ComponentGraphError(ValueError):
 
 def check_component_graph(data: bytes) -> None:
     """Refuse cycles, nesting deeper than MAX_COMPONENT_DEPTH and builds of more than
-    MAX_INSTANCES mesh instances, before trimesh walks them (it would recurse, or take time
+    MAX_MESH_PARTS mesh instances, before trimesh walks them (it would recurse, or take time
     growing faster than the depth, or enumerate every path)."""
     from lxml import etree
     from trimesh.exchange.common import XML_PARSER_OPTIONS
@@ -134,6 +134,6 @@ def _walk(roots, children, meshes) -> None:
                 instances[key] = (key in meshes) + sum(instances.get(child, 0)
                                                        for child in children.get(key, []))
     total = sum(instances.get(root, 0) for root in roots)
-    if total > MAX_INSTANCES:
+    if total > MAX_MESH_PARTS:
         raise ComponentGraphError(f"its build makes {total} mesh instances; the limit is "
-                                  f"{MAX_INSTANCES}")
+                                  f"{MAX_MESH_PARTS}")

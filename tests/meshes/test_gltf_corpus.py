@@ -10,7 +10,7 @@ import pytest
 
 from app.errors import ShadelabError
 from app.meshes import formats, load_mesh
-from tests.conftest import REPO
+from tests.paths import REPO
 
 CORPUS = REPO.parent / "shared" / "corpus" / "files"
 

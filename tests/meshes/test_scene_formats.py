@@ -14,12 +14,12 @@ import pytest
 import trimesh
 
 from app.errors import ShadelabError
+from app.limits import MAX_COMPONENT_DEPTH
 from app.meshes import formats as mesh_formats
 from app.meshes import load_mesh
-from app.meshes.threemf import MAX_COMPONENT_DEPTH
-from tests.cli_util import REPO
 from tests.hard_cases.fuzz import hang_alarm
 from tests.meshes.gltf_builder import triangle_area
+from tests.paths import REPO
 
 HAS_3MF = not mesh_formats.missing_packages("3mf")
 HAS_DAE = not mesh_formats.missing_packages("dae")

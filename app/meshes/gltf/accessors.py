@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.limits import MAX_UNBACKED_ELEMENTS  # (no bytes behind such an accessor)
 from app.meshes.gltf.container import MESHOPT, Document, meshopt_message
 from app.meshes.gltf.fields import (
     GltfError,
@@ -32,9 +33,6 @@ COMPONENT_TYPES = {
 }
 INDEX_TYPES = (5121, 5123, 5125)  # unsigned integers only, for indices
 ELEMENT_SIZES = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}  # (matrices are never read)
-# An accessor without a bufferView has no bytes behind it (zeros, maybe patched by sparse
-# values): its count alone would size the array, so it is capped.
-MAX_UNBACKED_ELEMENTS = 1 << 20
 
 
 class Accessors:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from app.limits import MAX_MESH_FACES, MAX_MESH_PARTS
 from app.meshes.gltf.accessors import Accessors
 from app.meshes.gltf.container import load_document
 from app.meshes.gltf.fields import (
@@ -32,8 +33,6 @@ from app.meshes.placement import placed
 
 DRACO = "KHR_draco_mesh_compression"
 GPU_INSTANCING = "EXT_mesh_gpu_instancing"
-MAX_TRIANGLES = 20_000_000  # after instancing: a small glTF can repeat a mesh many times
-MAX_PARTS = 100_000  # mesh instances times primitives
 _VECTOR = ("VEC3",)
 _COLOUR = ("VEC3", "VEC4")
 
@@ -244,13 +243,13 @@ def _weights(owner: dict, what: str) -> tuple[float, ...] | None:
 def _check_size(placed_instances) -> None:
     triangles_total = sum(len(p.faces) for _, primitives in placed_instances
                           for p in primitives)
-    if triangles_total > MAX_TRIANGLES:
+    if triangles_total > MAX_MESH_FACES:
         raise GltfUnsupported(f"has {triangles_total} triangles after instancing; the limit is "
-                        f"{MAX_TRIANGLES}")
+                        f"{MAX_MESH_FACES}")
     parts = sum(len(primitives) for _, primitives in placed_instances)
-    if parts > MAX_PARTS:
+    if parts > MAX_MESH_PARTS:
         raise GltfUnsupported(f"has {parts} parts (primitives times node instances); the limit is "
-                        f"{MAX_PARTS}")
+                        f"{MAX_MESH_PARTS}")
 
 
 def _node_labels(nodes: list[dict]) -> list[str]:
