@@ -23,7 +23,7 @@ from app.errors import ShadelabError
 from app.meshes import load_mesh
 from app.meshes.files import read_mesh_file
 from app.meshes.parts import LIGHTING_KINDS
-from app.scene import MAX_INTENSITY, MAX_SHININESS
+from app.limits import MAX_INTENSITY, MAX_SHININESS
 from tests.hard_cases.fuzz import (
     check,
     hypothesis_settings,

@@ -14,7 +14,8 @@ import math
 
 from app.meshes.parts import FileMaterial
 from app.meshes.readers.text import decode_name
-from app.scene import MAX_INTENSITY, MAX_SHININESS, Material
+from app.limits import MAX_INTENSITY, MAX_SHININESS
+from app.scene import Material
 
 DEFAULTS = Material()
 # The ray-traced illumination models 3..10 add reflection, refraction and Fresnel terms that a
