@@ -1,7 +1,9 @@
-"""load_mesh: a mesh file (every format trimesh reads, with shadelab's own readers where
-trimesh falls short) or a builtin, as validated MeshData. Nothing here imports GL."""
+"""load_mesh: a mesh file (shadelab's own readers for OBJ, OFF, PLY, STL and glTF; every
+other format trimesh reads) or a builtin, as validated MeshData. Nothing here imports GL."""
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 from app.errors import ShadelabError
 from app.meshes.mesh_data import MeshData, validated
@@ -16,9 +18,9 @@ def load_mesh(spec: str) -> MeshData:
     if mesh_builtins.is_builtin(spec):
         positions, faces = mesh_builtins.builtin_arrays(spec)
         return validated(positions, faces, None, spec, ())
-    from app.meshes import (
-        files as mesh_files,  # imports trimesh (~0.5 s with scipy): only for files
-    )
+    from app.meshes import files as mesh_files
+    from app.meshes.parts import part_summaries
 
     raw = mesh_files.read_mesh_file(spec)
-    return validated(raw.positions, raw.faces, raw.normals, spec, raw.warnings)
+    mesh = validated(raw.positions, raw.faces, raw.normals, spec, raw.warnings)
+    return replace(mesh, parts=part_summaries(raw))

@@ -28,6 +28,7 @@ class MeshData:
     file_faces: int  # triangle count as loaded (after triangulating polygons)
     dropped_faces: int  # zero-area triangles removed
     warnings: tuple[str, ...] = ()
+    parts: tuple = ()  # app.meshes.parts.PartSummary of each part of a file (none: builtins)
 
 
 def mesh_from_arrays(positions, faces, normals=None, name: str = "arrays") -> MeshData:

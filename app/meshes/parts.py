@@ -44,7 +44,9 @@ class RawPart:
     faces: np.ndarray  # (F, 3) integer, indices into this part's positions
     normals: np.ndarray | None = None  # (V, 3) per-vertex normals from the file; NaN rows
     #                                    mean "none for this vertex" (recomputed)
-    colors: np.ndarray | None = None  # (V, 3) float64 linear RGB in [0, 1], from the file
+    colors: np.ndarray | None = None  # (V, 3) float64 in [0, 1]: per-vertex kd, as displayed
+    #                                   intensities (glTF's linear colours are encoded first:
+    #                                   docs/materials.md#colours-are-displayed-intensities)
     material: FileMaterial | None = None
 
 
@@ -57,10 +59,14 @@ class RawMesh:
 
     @property
     def positions(self) -> np.ndarray:
+        if len(self.parts) == 1:  # no copy of a single part's arrays
+            return np.asarray(self.parts[0].positions)
         return np.concatenate([part.positions for part in self.parts])
 
     @property
     def faces(self) -> np.ndarray:
+        if len(self.parts) == 1:
+            return np.asarray(self.parts[0].faces, np.int64)
         offsets = np.cumsum([0] + [len(part.positions) for part in self.parts[:-1]])
         return np.concatenate([np.asarray(part.faces, np.int64) + offset
                                for part, offset in zip(self.parts, offsets, strict=True)])
@@ -74,6 +80,22 @@ class RawMesh:
         return np.concatenate([np.full((len(part.positions), 3), np.nan)
                                if part.normals is None else np.asarray(part.normals, np.float64)
                                for part in self.parts])
+
+
+@dataclass(frozen=True)
+class PartSummary:
+    """What `shadelab info` reports of one part of a file."""
+
+    name: str
+    faces: int  # triangles, as read (before zero-area ones are dropped)
+    vertices: int
+    material: FileMaterial | None
+    vertex_colors: bool
+
+
+def part_summaries(raw: RawMesh) -> tuple[PartSummary, ...]:
+    return tuple(PartSummary(part.name, len(part.faces), len(part.positions), part.material,
+                             part.colors is not None) for part in raw.parts)
 
 
 def single_part(positions, faces, normals=None, colors=None) -> RawMesh:

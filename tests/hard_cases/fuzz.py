@@ -37,6 +37,15 @@ CHILD_ADDRESS_SPACE = 4 << 30
 GUARD_HEADROOM = 3 << 30
 
 
+def hypothesis_settings():
+    """The fuzz strategies' budget: FUZZ_EXAMPLES examples, reproducible, no deadline."""
+    from hypothesis import HealthCheck, settings
+
+    return settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True,
+                    database=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
 class Hang(BaseException):
     """Raised by the alarm in an in-process run; BaseException, so main() cannot swallow it."""
 
@@ -82,6 +91,21 @@ print(usage.ru_maxrss)
 code = os.waitstatus_to_exitcode(status)
 sys.exit(code if code >= 0 else 128 - code)
 """
+
+
+@contextlib.contextmanager
+def hang_alarm(seconds: float):
+    """Raise Hang in this process if the block runs longer than `seconds`."""
+    def alarm(signum, frame):
+        raise Hang(f"no result after {seconds} s")
+
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 def prepare_output(folder: Path) -> Path:
