@@ -134,3 +134,15 @@ kd = {_toml_vector(v['kd'])}
 ks = {_toml_vector(v['ks'])}
 shininess = {float(v['shininess'])!r}
 """
+
+
+def peer_arguments(description: str):
+    """A peer script's arguments (--floor, --mesh, --out) and the floor's scene for the mesh."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--floor", required=True)
+    parser.add_argument("--mesh", required=True)
+    parser.add_argument("--out", required=True)
+    args = parser.parse_args()
+    return args, floor_scene_values(Path(args.floor), mesh_meta(args.mesh)["radius"])

@@ -47,17 +47,13 @@ def interleave(layout, attributes) -> np.ndarray:
         dtype=np.float32)
 
 
-@dataclass(frozen=True)
-class Layout:
-    position: np.ndarray  # (N, 3) float32, model space (recentred)
-    normal: np.ndarray  # (N, 3) float32, smooth unit normal
-    face_normal: np.ndarray  # (N, 3) float32, face slot: meaningful at provoking vertices
-    face_centroid: np.ndarray  # (N, 3) float32, face slot
-    indices: np.ndarray  # (F, 3) uint32, rows rotated so row[PROVOKING_CORNER] is provoking
-    source_vertex: np.ndarray  # (N,) int64, the prepared-mesh vertex each one copies
+class BufferArrays:
+    """What the renderer needs of a layout: its attribute arrays (`attributes`, in order; a
+    field per attribute, named without "in_"), `indices` (F, 3) and whether it has the face
+    slot."""
 
-    attributes = ATTRIBUTES  # what the buffer holds, in order
-    has_face_slot = True
+    attributes: tuple = ()
+    has_face_slot: bool = False
 
     @property
     def vertex_count(self) -> int:
@@ -68,8 +64,21 @@ class Layout:
         return len(self.indices)
 
     def interleaved(self) -> np.ndarray:
-        """(N, 12) float32 in ATTRIBUTES order, ready for one VBO."""
+        """(N, components) float32 in `attributes` order, ready for one VBO."""
         return interleave(self, self.attributes)
+
+
+@dataclass(frozen=True)
+class Layout(BufferArrays):
+    position: np.ndarray  # (N, 3) float32, model space (recentred)
+    normal: np.ndarray  # (N, 3) float32, smooth unit normal
+    face_normal: np.ndarray  # (N, 3) float32, face slot: meaningful at provoking vertices
+    face_centroid: np.ndarray  # (N, 3) float32, face slot
+    indices: np.ndarray  # (F, 3) uint32, rows rotated so row[PROVOKING_CORNER] is provoking
+    source_vertex: np.ndarray  # (N,) int64, the prepared-mesh vertex each one copies
+
+    attributes = ATTRIBUTES  # what the buffer holds, in order
+    has_face_slot = True
 
 
 FRAME_BLOCK = 32768  # faces per block of face-slot work: its temporaries stay in cache

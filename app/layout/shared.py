@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.layout import VERTEX_ATTRIBUTES, interleave
+from app.layout.build import VERTEX_ATTRIBUTES, BufferArrays
 from app.meshes import MeshWithNormals
 
 # An interpolated normal is safe from vanishing where some direction u has u·n >= this for
@@ -25,25 +25,13 @@ BLOCK = 1 << 16  # triangles per block of the check: its temporaries stay small
 
 
 @dataclass(frozen=True)
-class SharedLayout:
+class SharedLayout(BufferArrays):
     position: np.ndarray  # (V, 3) float32, model space (recentred)
     normal: np.ndarray  # (V, 3) float32, smooth unit normal
     indices: np.ndarray  # (F, 3) uint32, the prepared triangles as they are
 
     attributes = VERTEX_ATTRIBUTES
     has_face_slot = False
-
-    @property
-    def vertex_count(self) -> int:
-        return len(self.position)
-
-    @property
-    def face_count(self) -> int:
-        return len(self.indices)
-
-    def interleaved(self) -> np.ndarray:
-        """(V, k) float32 in VERTEX_ATTRIBUTES order, ready for one VBO."""
-        return interleave(self, self.attributes)
 
 
 def build_shared_layout(mesh: MeshWithNormals) -> SharedLayout:

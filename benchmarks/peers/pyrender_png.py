@@ -10,7 +10,6 @@ import os
 
 os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-import argparse  # noqa: E402
 import sys  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -20,7 +19,7 @@ import trimesh  # noqa: E402
 from PIL import Image  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from scale_setup import floor_scene_values, mesh_dir, mesh_meta  # noqa: E402
+from scale_setup import mesh_dir, peer_arguments  # noqa: E402
 
 
 def camera_pose(eye, target, up) -> np.ndarray:
@@ -36,12 +35,7 @@ def camera_pose(eye, target, up) -> np.ndarray:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--floor", required=True)
-    parser.add_argument("--mesh", required=True)
-    parser.add_argument("--out", required=True)
-    args = parser.parse_args()
-    v = floor_scene_values(Path(args.floor), mesh_meta(args.mesh)["radius"])
+    args, v = peer_arguments(__doc__.splitlines()[0])
     shape = trimesh.load(mesh_dir() / f"{args.mesh}.ply", force="mesh")
     material = pyrender.MetallicRoughnessMaterial(baseColorFactor=[*v["kd"], 1.0],
                                                   metallicFactor=0.0, roughnessFactor=0.5)

@@ -7,24 +7,18 @@ positional light, its Phong coefficients (ambient, diffuse, specular, power), 10
 smooth shading.
 """
 
-import argparse
 import sys
 from pathlib import Path
 
 import pyvista as pv
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from scale_setup import floor_scene_values, load_floor_common, mesh_dir, mesh_meta  # noqa: E402
+from scale_setup import load_floor_common, mesh_dir, peer_arguments  # noqa: E402
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--floor", required=True)
-    parser.add_argument("--mesh", required=True)
-    parser.add_argument("--out", required=True)
-    args = parser.parse_args()
+    args, v = peer_arguments(__doc__.splitlines()[0])
     common = load_floor_common(Path(args.floor))
-    v = floor_scene_values(Path(args.floor), mesh_meta(args.mesh)["radius"])
     mesh = pv.read(str(mesh_dir() / f"{args.mesh}.ply"))
     plotter = pv.Plotter(off_screen=True, window_size=list(v["size"]), lighting="none")
     plotter.background_color = v["background"]
