@@ -8,18 +8,20 @@ from app.errors import ShadelabError
 from app.io import check_output_path
 from app.outputs import write_frames
 from app.rendering import render_modes
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC, SPECULAR_MODELS
 
 
 def render_main(args) -> int:
     out = check_output_path(args.output)
     if args.engine == "numpy" and args.samples:
         raise ShadelabError("--samples needs --engine gl (the reference renders no MSAA)")
-    modes = list(MODE_NAMES) if args.mode == "all" else [args.mode]
+    modes = list(CLASSIC) if args.mode == "all" else [args.mode]
+    models = (list(SPECULAR_MODELS) if args.specular_model == "all"
+              else [args.specular_model])
     # A PNG needs only GL's 8-bit image: the lean target skips the float, id and depth reads.
     analysis = out.suffix.lower() != ".png"
     prepared, frames = render_modes(args.path, modes, args.size, args.engine, args.samples,
-                                    analysis)
+                                    analysis, models)
     write_frames(out, prepared, frames, args.engine)
     w, h = frames[0].size
     print(f"shadelab: wrote {out} ({w}x{h}, {', '.join(f.mode for f in frames)}, "

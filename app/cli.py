@@ -13,11 +13,10 @@ import sys
 
 from app.errors import ShadelabError
 from app.limits import MAX_IMAGE_SIDE
+from app.shading import MODE_NAMES, SPECULAR_MODELS
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
-
-MODE_CHOICES = ("flat", "gouraud", "phong")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -68,9 +67,15 @@ def _path_arg(p):
                    help="scene .toml, mesh file or builtin:NAME (default: the bundled scene)")
 
 
+def _specular_model_arg(p, *extra):
+    p.add_argument("--specular-model", choices=(*SPECULAR_MODELS, *extra), default=None,
+                   help="the specular term's model (default: the scene's)"
+                   + ("; all = one panel per model" if extra else ""))
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="shadelab", description=(
-        "Show, measure and verify flat, Gouraud and Phong shading."))
+        "Show, measure and verify polygon shading: " + ", ".join(MODE_NAMES) + "."))
     parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -88,26 +93,31 @@ def build_parser() -> argparse.ArgumentParser:
                    help="moderngl-window backend (pyglet, glfw, sdl2, pyside2, pyqt5, tk, ...)")
     p.add_argument("--screenshot-dir", default="screenshots",
                    help="folder for S screenshots (default: %(default)s)")
-    p.add_argument("--mode", choices=MODE_CHOICES, default=None)
+    p.add_argument("--mode", choices=MODE_NAMES, default=None)
+    _specular_model_arg(p)
     p.set_defaults(handler="app.viewer.window:view_main")
 
     p = sub.add_parser("render", help="render to .png, .npz or .npy without a window")
     _path_arg(p)
     p.add_argument("-o", "--output", required=True, help="output file: .png, .npz or .npy")
-    p.add_argument("--mode", choices=(*MODE_CHOICES, "all"), default=None,
-                   help="shading method (default: the scene's); all = side-by-side triptych")
+    p.add_argument("--mode", choices=(*MODE_NAMES, "all"), default=None,
+                   help="shading method (default: the scene's); all = the classic methods "
+                   "side by side")
     p.add_argument("--size", type=parse_size, default=None, help="image size WxH")
     p.add_argument("--engine", choices=("gl", "numpy"), default="gl",
                    help="gl (OpenGL through EGL) or numpy (the reference renderer)")
     p.add_argument("--samples", type=parse_samples, default=0, help="MSAA samples (default 0)")
+    _specular_model_arg(p, "all")
     p.set_defaults(handler="app.capture:render_main")
 
     p = sub.add_parser("compare", help="GPU against the NumPy reference, per mode")
     _path_arg(p)
-    p.add_argument("--mode", choices=(*MODE_CHOICES, "all"), default="all")
+    p.add_argument("--mode", choices=(*MODE_NAMES, "all"), default="all",
+                   help="shading method (default: all of them)")
     p.add_argument("--size", type=parse_size, default=None)
     p.add_argument("--out", default=None, help="folder for error heat-map PNGs")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    _specular_model_arg(p)
     p.set_defaults(handler="app.compare:compare_main")
 
     p = sub.add_parser("bench", help="speed against error report")

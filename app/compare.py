@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -163,9 +163,8 @@ def compare_main(args) -> int:
     from app.uniforms import frame_uniforms
 
     cache = MeshCache()
-    scene = load(args.path, cache)
-    if args.size is not None:
-        scene = replace(scene, render=replace(scene.render, size=tuple(args.size)))
+    scene = load(args.path, cache).with_render(size=args.size and tuple(args.size),
+                                               specular_model=args.specular_model)
     out = _output_folder(args.out)
     prepared = prepare_scene(scene, cache)
     uniforms = frame_uniforms(prepared)

@@ -11,7 +11,7 @@ from app.frame import Frame
 from app.io import write_npy, write_npz, write_png
 from app.png_metadata import metadata
 from app.prepared import PreparedScene
-from app.shading import MODES
+from app.shading import MODES, SPECULAR_MODEL_TABLE
 from app.uniforms import frame_uniforms
 
 
@@ -43,12 +43,29 @@ def triptych(frames: list[Frame], labels: list[str]) -> np.ndarray:
     return np.asarray(canvas)
 
 
-def write_frames(out, prepared: PreparedScene, frames: list[Frame], engine: str) -> None:
-    """One file: a PNG (single image or labelled triptych), an NPZ or an NPY. With several
-    modes the arrays gain a leading mode axis and the NPZ a `modes` array."""
+def panel_labels(frames: list[Frame]) -> list[str]:
+    """Each panel's label: its method, its specular model, or both, whichever vary."""
     modes = [frame.mode for frame in frames]
+    models = [frame.info["specular_model"] for frame in frames]
+    method = [MODES[m].label for m in modes]
+    model = [f"{SPECULAR_MODEL_TABLE[m].label} specular" for m in models]
+    if len(set(models)) == 1:
+        return method
+    if len(set(modes)) == 1:
+        return model
+    return [f"{a}, {b}" for a, b in zip(method, model, strict=True)]
+
+
+def write_frames(out, prepared: PreparedScene, frames: list[Frame], engine: str) -> None:
+    """One file: a PNG (single image or labelled panels side by side), an NPZ or an NPY. With
+    several frames the arrays gain a leading panel axis and the NPZ `modes` and
+    `specular_models` arrays say what each panel is."""
+    modes = [frame.mode for frame in frames]
+    models = [frame.info["specular_model"] for frame in frames]
     meta = metadata(prepared, frame_uniforms(prepared), ",".join(modes), engine,
                     frames[0].info.get("renderer", "shadelab NumPy reference"))
+    if len(set(models)) > 1:
+        meta["specular_model"] = ",".join(models)
     several = len(frames) > 1
 
     def stacked(name):
@@ -57,10 +74,11 @@ def write_frames(out, prepared: PreparedScene, frames: list[Frame], engine: str)
 
     suffix = out.suffix.lower()
     if suffix == ".png":
-        image = triptych(frames, [MODES[m].label for m in modes]) if several else stacked("color8")
+        image = triptych(frames, panel_labels(frames)) if several else stacked("color8")
         write_png(out, image, meta)
     elif suffix == ".npz":
         write_npz(out, color=stacked("color"), depth=stacked("depth"), face=stacked("face"),
-                  modes=np.array(modes), metadata=np.array(json.dumps(meta)))
+                  modes=np.array(modes), specular_models=np.array(models),
+                  metadata=np.array(json.dumps(meta)))
     else:
         write_npy(out, stacked("color"))

@@ -28,7 +28,8 @@ def metadata(prepared: PreparedScene, uniforms: FrameUniforms, mode: str, engine
         "lights": json.dumps([asdict(light) for light in scene.lights]),
         "ambient": json.dumps(list(scene.ambient)),
         "options": json.dumps({"two_sided": scene.render.two_sided,
-                               "specular": scene.render.specular}),
+                               "specular": scene.render.specular,
+                               "specular_model": scene.render.specular_model}),
         "engine": engine,
         "renderer": renderer,
     }

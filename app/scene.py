@@ -33,7 +33,8 @@ class RenderSettings:
     background: RGB = (0.0, 0.0, 0.0)
     mode: str = "phong"
     two_sided: bool = False
-    specular: str = "stable"
+    specular: str = "stable"  # the specular form: how the power is evaluated in float32
+    specular_model: str = "phong"  # the specular term's model (app/shading.py SPECULAR_MODELS)
 
 
 @dataclass(frozen=True)
@@ -73,7 +74,10 @@ class Scene:
     render: RenderSettings = field(default_factory=RenderSettings)
     source: str | None = None  # the file it came from, for messages and metadata
 
-    def with_mode(self, mode: str) -> Scene:
-        return replace(self, render=replace(self.render, mode=mode))
+    def with_render(self, **changes) -> Scene:
+        """This scene with some render settings changed; a value of None leaves its setting
+        as it is (a command-line option that was not given)."""
+        changes = {key: value for key, value in changes.items() if value is not None}
+        return replace(self, render=replace(self.render, **changes)) if changes else self
 
 

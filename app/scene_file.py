@@ -36,7 +36,7 @@ from app.scene import (
     SceneObject,
     Vec3,
 )
-from app.shading import MODE_NAMES, SPECULAR_FORMS
+from app.shading import MODE_NAMES, SPECULAR_FORMS, SPECULAR_MODELS
 
 
 def _default(cls, name: str) -> Any:
@@ -173,6 +173,8 @@ def _read_render(doc: dict, path: str | None) -> RenderSettings:
         mode=r.choice("mode", _default(RenderSettings, "mode"), MODE_NAMES),
         two_sided=r.boolean("two_sided", _default(RenderSettings, "two_sided")),
         specular=r.choice("specular", _default(RenderSettings, "specular"), SPECULAR_FORMS),
+        specular_model=r.choice("specular_model", _default(RenderSettings, "specular_model"),
+                                SPECULAR_MODELS),
     )
     r.finish()
     return settings

@@ -1,12 +1,20 @@
-"""The Mode table (flat / Gouraud / Phong) and the per-scene shader specialisation.
+"""The shading methods and what a scene compiles into its programs: the one table of methods.
 
-One table drives the renderer, the viewer's keys, the CLI choices, the reference and the
-test parametrisation: add a mode here and everything else follows.
+`MODES` is the only place a method's name, keys, label, shaders, stage, defines and plot colour
+live: the CLI's choices, the scene-file validator, the reference's stages, the tolerances, the
+viewer's keys and panel, the bench's plots and results schema, and the tests' parametrisation
+all derive from it, so a new method is one row here (and its shaders, if it has its own).
+`CLASSIC` names the comparison set: the triptych, the viewer's comparison view, the bench's
+sweeps.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+# Where a method evaluates the illumination equation. Each stage has its reference stage
+# functions (app/reference/render.py) and its tolerance terms (app/tolerance.py).
+STAGES = ("centroid", "vertex", "fragment")
 
 
 @dataclass(frozen=True)
@@ -15,20 +23,28 @@ class Mode:
     label: str  # shown in figures and the HUD
     keys: tuple[str, ...]  # viewer shortcuts
     shader: str  # shaders/<shader>.vert and .frag
-    evaluated_at: str  # where the illumination equation is evaluated
+    stage: str  # one of STAGES: where the illumination equation is evaluated
+    color: str  # the method's colour in the bench's plots
     summary: str
+    # Specialisation fields this method fixes, as (field, value) pairs: compiled into its
+    # programs as #defines and seen by the reference through the same Specialisation, so a
+    # method that is another program's variant ("Phong plus one define") stays one row.
+    defines: tuple[tuple[str, object], ...] = ()
 
 
 MODES: dict[str, Mode] = {m.name: m for m in (
-    Mode("flat", "Flat", ("1", "F"), "flat", "centroid",
+    Mode("flat", "Flat", ("1", "F"), "flat", "centroid", "#d62728",
          "one intensity per triangle: the equation at its centroid with the face normal"),
-    Mode("gouraud", "Gouraud", ("2", "G"), "gouraud", "vertex",
+    Mode("gouraud", "Gouraud", ("2", "G"), "gouraud", "vertex", "#1f77b4",
          "intensity interpolation: the equation at each vertex, colour interpolated"),
-    Mode("phong", "Phong", ("3", "P"), "phong", "fragment",
+    Mode("phong", "Phong", ("3", "P"), "phong", "fragment", "#2ca02c",
          "normal-vector interpolation: the equation at every pixel"),
 )}
 
 MODE_NAMES = tuple(MODES)
+# The three classic methods, compared side by side (the triptych, the viewer's C view, the
+# bench's sweeps); other rows of MODES are methods of their own, not part of the comparison.
+CLASSIC = ("flat", "gouraud", "phong")
 
 # Term views (the viewer's T key): which terms of the equation are shown.
 TERM_VIEWS = {
@@ -38,8 +54,27 @@ TERM_VIEWS = {
     "specular": (0, 0, 1),
 }
 
+# How the specular power is evaluated in float32 (SPECULAR_FORM in lighting.glsl).
 SPECULAR_FORM_IDS = {"stable": 1, "naive": 2}
 SPECULAR_FORMS = tuple(SPECULAR_FORM_IDS)
+
+
+@dataclass(frozen=True)
+class SpecularModel:
+    """A model of the specular term: specular_term in lighting.glsl, chosen by its
+    SPECULAR_MODEL #define, and its mirror in app/reference/shade.py
+    (docs/model.md#specular-models)."""
+
+    name: str  # scene-file and CLI name
+    label: str  # shown in figures, the HUD and the panel
+    define: int  # the value of SPECULAR_MODEL
+    summary: str
+
+
+SPECULAR_MODEL_TABLE: dict[str, SpecularModel] = {m.name: m for m in (
+    SpecularModel("phong", "Phong", 1, "(R·V)^α, R the mirror image of L about N"),
+)}
+SPECULAR_MODELS = tuple(SPECULAR_MODEL_TABLE)
 
 
 @dataclass(frozen=True)
@@ -49,7 +84,8 @@ class Specialisation:
     point_lights: int = 0
     dir_lights: int = 0
     two_sided: bool = False
-    specular_form: str = "stable"
+    specular_form: str = SPECULAR_FORMS[0]
+    specular_model: str = SPECULAR_MODELS[0]
     ambient: bool = True  # False when ka·ia is zero for the whole scene (or hidden)
     diffuse: bool = True
     specular: bool = True
@@ -61,6 +97,7 @@ class Specialisation:
             "NUM_DIR_LIGHTS": self.dir_lights,
             "TWO_SIDED": int(self.two_sided),
             "SPECULAR_FORM": SPECULAR_FORM_IDS[self.specular_form],
+            "SPECULAR_MODEL": SPECULAR_MODEL_TABLE[self.specular_model].define,
             "TERM_AMBIENT": int(self.ambient),
             "TERM_DIFFUSE": int(self.diffuse),
             "TERM_SPECULAR": int(self.specular),
@@ -68,14 +105,21 @@ class Specialisation:
         }
 
 
+def for_mode(spec: Specialisation, mode: str) -> Specialisation:
+    """The specialisation `mode`'s programs are compiled with: the scene's, with the fields
+    the method fixes (Mode.defines). The GPU and the reference both start from it."""
+    fixed = dict(MODES[mode].defines)
+    return replace(spec, **fixed) if fixed else spec
+
+
 def _any_positive(vectors) -> bool:
     return any(c > 0 for v in vectors for c in v)
 
 
 def specialise(scene, term_view: str = "full", show_normals: bool = False) -> Specialisation:
-    """What a scene needs: light counts by kind, two-sidedness, specular form, and which terms
-    can be non-zero anywhere (a term whose coefficient or light intensity is zero for every
-    object or light is compiled out)."""
+    """What a scene needs: light counts by kind, two-sidedness, specular form and model, and
+    which terms can be non-zero anywhere (a term whose coefficient or light intensity is zero
+    for every object or light is compiled out)."""
     show_a, show_d, show_s = TERM_VIEWS[term_view]
     materials = [obj.material for obj in scene.objects]
     lights = scene.lights
@@ -84,6 +128,7 @@ def specialise(scene, term_view: str = "full", show_normals: bool = False) -> Sp
         dir_lights=sum(light.kind == "directional" for light in lights),
         two_sided=scene.render.two_sided,
         specular_form=scene.render.specular,
+        specular_model=scene.render.specular_model,
         ambient=bool(show_a) and _any_positive([scene.ambient])
         and _any_positive(m.ka for m in materials),
         diffuse=bool(show_d) and _any_positive(light.diffuse for light in lights)

@@ -66,7 +66,7 @@ NAIVE_REL_PER_ALPHA = 1.2e-6
 PHONG_DIFFUSE_DIRECTION = 3 * ATTRIBUTE_ABS  # δN + δL
 PHONG_SPECULAR_ANGLE = 6 * ATTRIBUTE_ABS  # 2δN + δL + δV
 
-# Where the equation is evaluated (MODES[m].evaluated_at) -> (colour interpolated, inputs
+# Where the equation is evaluated (MODES[m].stage) -> (colour interpolated, inputs
 # interpolated): which of the error terms above apply.
 _INTERPOLATED = {"centroid": (False, False), "vertex": (True, False), "fragment": (True, True)}
 
@@ -78,7 +78,7 @@ def colour_tolerance(reference_color: np.ndarray, mode: str, alpha: np.ndarray,
     magnitude = np.abs(np.asarray(reference_color, np.float64)).max(axis=-1)
     form_rel = STABLE_REL if form == "stable" else NAIVE_REL_PER_ALPHA * alpha
     tolerance = EVAL_ABS * (1 + magnitude) + form_rel * magnitude
-    colour_interpolated, inputs_interpolated = _INTERPOLATED[MODES[mode].evaluated_at]
+    colour_interpolated, inputs_interpolated = _INTERPOLATED[MODES[mode].stage]
     if colour_interpolated:
         tolerance = tolerance + ATTRIBUTE_ABS * (1 + magnitude)
     if inputs_interpolated:

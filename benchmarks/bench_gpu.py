@@ -35,6 +35,7 @@ from app import api
 from app.gpu.engine import GLEngine
 from app.gpu.offscreen import renderer_string, shared_context
 from app.scene import Camera, Light, Material, RenderSettings, Scene, SceneObject
+from app.shading import MODE_NAMES
 from app.uniforms import frame_uniforms
 
 REPO = Path(__file__).resolve().parents[1]
@@ -151,7 +152,7 @@ def measure_mesh(ctx, engine, subdivisions: int, size: int, repeats: int) -> Non
         return lambda: engine.draw(prepared, uniforms, mode, general=general, analysis=False)
 
     variants = {"baseline": (baseline.frame, finished(baseline.draw))}
-    for name, draw in [(m, ours(m)) for m in ("flat", "gouraud", "phong")] + [
+    for name, draw in [(m, ours(m)) for m in MODE_NAMES] + [
             ("phong (general)", ours("phong", general=True))]:
         variants[name] = (lambda draw=draw: draw().read(), finished(draw))
     # interleave variants so drift on a shared machine hits all of them alike

@@ -5,9 +5,10 @@
 //                   + ks·i_ms·(R·V)^α      if L·N > 0 and R·V > 0 ],   R = 2(L·N)N − L
 //
 // All vectors are view space (eye at the origin). Specialised by #defines injected after
-// #version: NUM_POINT_LIGHTS, NUM_DIR_LIGHTS, SPECULAR_FORM (1 stable, 2 naive),
-// TERM_AMBIENT, TERM_DIFFUSE, TERM_SPECULAR (terms zero for the whole scene compile out),
-// SHOW_NORMALS, GENERAL (run-time light counts: the benchmark baseline).
+// #version: NUM_POINT_LIGHTS, NUM_DIR_LIGHTS, SPECULAR_MODEL (the specular term's model:
+// specular_term below), SPECULAR_FORM (1 stable, 2 naive), TERM_AMBIENT, TERM_DIFFUSE,
+// TERM_SPECULAR (terms zero for the whole scene compile out), SHOW_NORMALS, GENERAL
+// (run-time light counts: the benchmark baseline). The values are app/shading.py's.
 
 #include "common.glsl"
 
@@ -37,22 +38,36 @@ uniform vec3 u_dir_diffuse[NUM_DIR_LIGHTS];
 uniform vec3 u_dir_specular[NUM_DIR_LIGHTS];
 #endif
 
-// (R·V)^alpha for unit R and V with R·V > 0; 0 where R·V <= 0 (the inclusion rule).
-float specular_power(vec3 R, vec3 V, float alpha) {
+// Below this d, the stable form evaluates log1p(−d) by its Taylor series (the reference
+// evaluates log1p exactly in float64, so it has no twin of this constant).
+const float LOG1P_SERIES_LIMIT = 0.0625;
+
+// (A·B)^alpha for unit A and B with A·B > 0; 0 where A·B <= 0 (the inclusion rule), by the
+// scene's specular form (docs/model.md#specular-forms).
+float specular_power(vec3 A, vec3 B, float alpha) {
 #if SPECULAR_FORM == 1
-    // stable: d = |R − V|²/2 equals 1 − R·V without cancellation; (R·V)^α = exp(α·log1p(−d))
-    vec3 w = R - V;
+    // stable: d = |A − B|²/2 equals 1 − A·B without cancellation; (A·B)^α = exp(α·log1p(−d))
+    vec3 w = A - B;
     float d = 0.5 * dot(w, w);
-    if (d >= 1.0) return 0.0;                       // R·V <= 0
-    float ln_rv = (d < 0.0625)
+    if (d >= 1.0) return 0.0;                       // A·B <= 0
+    float ln_ab = (d < LOG1P_SERIES_LIMIT)
         ? -d * (1.0 + d * (0.5 + d * (1.0 / 3.0 + d * (0.25 + d * 0.2))))   // log1p(−d) series
         : log(1.0 - d);
-    return exp(alpha * ln_rv);
+    return exp(alpha * ln_ab);
 #else
-    // naive: pow(R·V, α); the base is clamped to 1 (R·V may round to 1 + 1 ulp)
-    float rv = dot(R, V);
-    if (rv <= 0.0) return 0.0;
-    return pow(min(rv, 1.0), alpha);
+    // naive: pow(A·B, α); the base is clamped to 1 (A·B may round to 1 + 1 ulp)
+    float ab = dot(A, B);
+    if (ab <= 0.0) return 0.0;
+    return pow(min(ab, 1.0), alpha);
+#endif
+}
+
+// The specular term's factor for unit N, L, V where L·N > 0, by the scene's specular model
+// (docs/model.md#specular-models): SPECULAR_MODEL 1, Phong: (R·V)^α, R = 2(L·N)N − L.
+float specular_term(vec3 N, vec3 L, vec3 V) {
+#if SPECULAR_MODEL == 1
+    vec3 R = 2.0 * dot(L, N) * N - L;
+    return specular_power(R, V, u_shininess);
 #endif
 }
 
@@ -66,10 +81,7 @@ vec3 light_term(vec3 N, vec3 L, vec3 V, bool view_defined, vec3 i_d, vec3 i_s) {
     result += u_kd * i_d * ln;
 #endif
 #if TERM_SPECULAR
-    if (view_defined) {
-        vec3 R = 2.0 * ln * N - L;
-        result += u_ks * i_s * specular_power(R, V, u_shininess);
-    }
+    if (view_defined) result += u_ks * i_s * specular_term(N, L, V);
 #endif
     return result;
 }

@@ -24,7 +24,7 @@ def test_the_readme_api_example(egl_ctx):
 def test_an_unknown_mode_or_engine_is_a_clean_error(egl_ctx):
     scene = app.load("builtin:cube")
     with pytest.raises(ShadelabError, match="unknown mode"):
-        app.render(scene, mode="blinn")
+        app.render(scene, mode="sepia")
     with pytest.raises(ShadelabError, match="unknown engine"):
         app.render(scene, engine_name="vulkan")
 

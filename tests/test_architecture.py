@@ -90,3 +90,47 @@ def test_the_panel_edits_the_state_only_through_its_methods():
                         writes.append(f"panel.py:{node.lineno} {ast.unparse(part)}")
     assert not writes, "\n".join(writes)
     assert "set_toggle" in ast.unparse(tree)  # the check sees the panel's real edits
+
+
+def _string_sets(tree):
+    """(line, the strings) of every literal tuple, list, set or dict keys of strings."""
+    for node in ast.walk(tree):
+        items = node.keys if isinstance(node, ast.Dict) else getattr(node, "elts", None)
+        if isinstance(node, ast.Tuple | ast.List | ast.Set | ast.Dict) and items:
+            strings = {item.value for item in items
+                       if isinstance(item, ast.Constant) and isinstance(item.value, str)}
+            yield node.lineno, strings
+
+
+def test_the_list_of_methods_is_written_only_in_the_mode_table():
+    """A literal list of the classic methods anywhere but app/shading.py would not follow a
+    change of the table: a new method would go untested or unaccepted."""
+    from app.shading import CLASSIC
+
+    found = []
+    for path in [*SOURCES, *sorted((REPO / "tests").rglob("*.py")),
+                 *sorted((REPO / "benchmarks").glob("*.py"))]:
+        if path == APP / "shading.py":
+            continue
+        for line, strings in _string_sets(ast.parse(path.read_text(encoding="utf-8"))):
+            if set(CLASSIC) <= strings:
+                found.append(f"{path.relative_to(REPO)}:{line}")
+    assert not found, "\n".join(found)
+
+
+def test_the_bench_schema_file_names_no_method():
+    import json
+
+    from app.shading import MODE_NAMES
+
+    def arrays(value):
+        if isinstance(value, dict):
+            for item in value.values():
+                yield from arrays(item)
+        elif isinstance(value, list):
+            yield value
+            for item in value:
+                yield from arrays(item)
+
+    schema = json.loads((APP / "bench" / "results.schema.json").read_text(encoding="utf-8"))
+    assert not [a for a in arrays(schema) if set(MODE_NAMES) & set(map(str, a))]

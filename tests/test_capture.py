@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from app import api
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC
 from tests.cli_util import REPO, assert_clean_error, loaded_from, modules_loaded_by, run_cli
 
 SCENE = REPO / "assets" / "scenes" / "sphere.toml"
@@ -65,22 +65,22 @@ def test_npy_is_the_colour_alone(tmp_path):
     assert color.shape == (64, 96, 3) and color.dtype == np.float32
 
 
-def test_mode_all_is_three_labelled_panels_each_the_single_render(tmp_path):
+def test_mode_all_is_the_classic_methods_labelled_each_the_single_render(tmp_path):
     out = render_cli(tmp_path, "all.png", "--mode", "all")
     image = np.asarray(Image.open(out))
     width, height = 96, 64
-    assert image.shape[1] == 3 * width
+    assert image.shape[1] == len(CLASSIC) * width
     bar = image.shape[0] - height
     assert bar > 0
-    for i, mode in enumerate(MODE_NAMES):
+    for i, mode in enumerate(CLASSIC):
         single = np.asarray(Image.open(render_cli(tmp_path, f"{mode}.png", "--mode", mode)))
         np.testing.assert_array_equal(image[bar:, i * width:(i + 1) * width], single)
         label = image[:bar, i * width:(i + 1) * width]
         assert (label > 200).any(), f"no label text over the {mode} panel"
     stacked = np.load(render_cli(tmp_path, "all.npz", "--mode", "all"))
-    assert stacked["color"].shape == (3, 64, 96, 3)
-    assert list(stacked["modes"]) == list(MODE_NAMES)
-    assert Image.open(out).text["mode"] == ",".join(MODE_NAMES)
+    assert stacked["color"].shape == (len(CLASSIC), 64, 96, 3)
+    assert list(stacked["modes"]) == list(CLASSIC)
+    assert Image.open(out).text["mode"] == ",".join(CLASSIC)
 
 
 def test_no_path_renders_the_bundled_default_scene(tmp_path):

@@ -15,6 +15,7 @@ from PIL import Image
 
 from app.compare import FACE_MISMATCH_MIN, MAX_LSB
 from app.reference.render import ReferenceEngine
+from app.shading import MODE_NAMES
 from tests.cli_util import REPO, assert_clean_error, run_cli
 
 pytestmark = pytest.mark.gl
@@ -33,7 +34,7 @@ def test_table_on_the_default_scene_agrees_and_exits_0():
     header, columns, *rows = result.stdout.strip().splitlines()
     assert "default.toml" in header and "192x108" in header and "GL: " in header
     assert columns.split()[:2] == ["mode", "covered"]
-    assert [row.split()[0] for row in rows] == ["flat", "gouraud", "phong"]
+    assert [row.split()[0] for row in rows] == list(MODE_NAMES)
     for row in rows:
         assert row.split()[-1] == "ok", row
         assert int(row.split()[1]) > 1000  # covered pixels: the comparison saw the objects
@@ -48,7 +49,7 @@ def test_json_has_the_documented_fields(tmp_path):
     assert report["scene"].endswith("sphere.toml") and report["size"] == [128, 128]
     assert report["renderer"]  # the GL_RENDERER and GL_VERSION strings
     assert {"attribute_abs", "eval_abs", "equal8_share", "max_lsb"} <= set(report["tolerances"])
-    assert [r["mode"] for r in report["results"]] == ["flat", "gouraud", "phong"]
+    assert [r["mode"] for r in report["results"]] == list(MODE_NAMES)
     for r in report["results"]:
         assert set(r) == RESULT_FIELDS
         assert r["failures"] == [] and r["covered"] == r["covered_reference"] > 1000

@@ -105,6 +105,8 @@ def test_every_repository_path_named_exists():
         text = prose(path)
         for match in PATH.finditer(text):
             name = match.group(1).split("#")[0].rstrip(".-/")
+            if text[match.end():match.end() + 1] == "<":  # a pattern: tests/test_<name>.py
+                continue
             if not (REPO / name).exists() and not (REPO / f"{name}.py").exists():  # or a module
                 line = text.count("\n", 0, match.start()) + 1
                 missing.append(f"{relative(path)}:{line} names {name}")

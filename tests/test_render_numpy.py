@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from app.shading import CLASSIC, MODE_NAMES
 from tests.cli_util import REPO, run_cli
 
 pytestmark = pytest.mark.gl
@@ -38,7 +39,7 @@ def _assert_8bit_close(gl_image: np.ndarray, numpy_image: np.ndarray) -> None:
     assert np.mean(difference == 0) >= 0.9999, f"{np.count_nonzero(difference)} unequal"
 
 
-@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
+@pytest.mark.parametrize("mode", MODE_NAMES)
 def test_numpy_png_is_within_one_lsb_of_the_gl_png(tmp_path, mode):
     gl_png = Image.open(_render(tmp_path, "gl", "out.png", "--mode", mode))
     numpy_png = Image.open(_render(tmp_path, "numpy", "out.png", "--mode", mode))
@@ -68,7 +69,7 @@ def test_numpy_npz_has_the_same_arrays_as_gl(tmp_path):
     for name in ("color", "depth", "face"):
         assert numpy_npz[name].shape == gl_npz[name].shape, name
         assert numpy_npz[name].dtype == gl_npz[name].dtype, name
-    assert list(numpy_npz["modes"]) == list(gl_npz["modes"]) == ["flat", "gouraud", "phong"]
+    assert list(numpy_npz["modes"]) == list(gl_npz["modes"]) == list(CLASSIC)
     assert json.loads(str(numpy_npz["metadata"]))["engine"] == "numpy"
     # the default scene has no clipped or tied triangles: the same triangle on every pixel
     np.testing.assert_array_equal(numpy_npz["face"], gl_npz["face"])

@@ -74,7 +74,7 @@ BAD = [
     ("[camera\neye = [0, 0, 1]", "TOML syntax error"),
     (GOOD.replace("fov_y = 40", "fov_y = 40\nzoom = 2"), "unknown key 'zoom'"),
     (GOOD.replace("[ambient]", "[ambiant]"), "unknown table or key 'ambiant'"),
-    (GOOD.replace('mode = "gouraud"', 'mode = "blinn"'), "[render] mode: must be one of"),
+    (GOOD.replace('mode = "gouraud"', 'mode = "sepia"'), "[render] mode: must be one of"),
     (GOOD.replace("eye = [0, 1, 4]", 'eye = "here"'), "[camera] eye: expected a list of 3"),
     (GOOD.replace("eye = [0, 1, 4]", "eye = [0, 1]"), "[camera] eye: expected a list of 3"),
     (GOOD.replace("eye = [0, 1, 4]", "eye = [0, true, 4]"), "eye[1]: expected a number"),

@@ -3,7 +3,7 @@ tessellation that meets it; and the Pareto front of time against error."""
 
 from __future__ import annotations
 
-from app.shading import MODES
+from app.shading import CLASSIC, MODES
 
 BUDGETS_LSB = (1, 4, 16)
 TIE = 1.10  # a runner-up within 10 % of the cheapest time is called a tie (timing noise)
@@ -41,7 +41,7 @@ def answers(sweeps: list[dict]) -> list[dict]:
         for criterion in CRITERIA:
             for budget in BUDGETS_LSB:
                 per_mode = {mode: _choice(_cheapest([r for r in group if r["mode"] == mode],
-                                                    budget, criterion)) for mode in MODES}
+                                                    budget, criterion)) for mode in CLASSIC}
                 out.append({"surface": surface, "size": list(size), "criterion": criterion,
                             "budget_lsb": budget,
                             "best": _choice(_cheapest(group, budget, criterion)),

@@ -11,9 +11,8 @@ import numpy as np
 from app.bench.answer import BUDGETS_LSB, error_of, pareto_front, time_of
 from app.bench.metrics import error_image, highlight_row, scanline
 from app.io import atomic_write
-from app.shading import MODES
+from app.shading import CLASSIC, MODES
 
-COLORS = {"flat": "#d62728", "gouraud": "#1f77b4", "phong": "#2ca02c"}
 ZERO_FLOOR = 0.5  # an error of 0 LSB is drawn at 0.5 on the log axes
 
 
@@ -65,14 +64,14 @@ def error_vs_time(sweeps: list[dict], path: Path, sizes=None) -> Path:
             ax = axes[row][col]
             group = [r for r in sweeps if r["surface"] == surface and tuple(r["size"]) == size]
             points = [(time_of(r), max(error_of(r), ZERO_FLOOR)) for r in group]
-            for mode in MODES:
+            for mode in CLASSIC:
                 mine = sorted((r for r in group if r["mode"] == mode), key=lambda r: r["faces"])
                 xs = [time_of(r) for r in mine]
                 ys = [max(error_of(r), ZERO_FLOOR) for r in mine]
-                ax.plot(xs, ys, "o-", color=COLORS[mode], label=MODES[mode].label, ms=4, lw=1)
+                ax.plot(xs, ys, "o-", color=MODES[mode].color, label=MODES[mode].label, ms=4, lw=1)
                 for r, x, y in zip(mine, xs, ys, strict=True):
                     ax.annotate(_faces_label(r["faces"]), (x, y), fontsize=6,
-                                xytext=(3, 3), textcoords="offset points", color=COLORS[mode])
+                                xytext=(3, 3), textcoords="offset points", color=MODES[mode].color)
             front = [points[i] for i in pareto_front(points)]
             ax.step([p[0] for p in front], [p[1] for p in front], where="post", color="k",
                     lw=2.2, alpha=0.35, label="Pareto front")
@@ -106,12 +105,12 @@ def error_vs_faces(sweeps: list[dict], path: Path) -> Path:
         for col, (label, value) in enumerate(panels):
             ax = axes[row][col]
             for k, size in enumerate(sizes):
-                for mode in MODES:
+                for mode in CLASSIC:
                     mine = sorted((r for r in sweeps if r["surface"] == surface
                                    and r["mode"] == mode and tuple(r["size"]) == size),
                                   key=lambda r: r["faces"])
                     ax.plot([r["faces"] for r in mine], [max(value(r), 1e-7) for r in mine],
-                            "o", ls=styles[k % len(styles)], color=COLORS[mode], ms=3, lw=1,
+                            "o", ls=styles[k % len(styles)], color=MODES[mode].color, ms=3, lw=1,
                             label=f"{MODES[mode].label} {size[0]}x{size[1]}")
             ax.set_xscale("log")
             ax.set_yscale("log")
@@ -157,10 +156,10 @@ def mach_bands(truth, frames: dict, faces: int, path: Path) -> Path:
     row = highlight_row(truth)
     fig, axes = plt.subplots(3, 1, figsize=(10, 10),
                              gridspec_kw={"height_ratios": [1.1, 1.4, 1.0]})
-    strip = np.concatenate([frames[m].color8 for m in MODES], axis=1)
+    strip = np.concatenate([frames[m].color8 for m in CLASSIC], axis=1)
     axes[0].imshow(strip)
     axes[0].axhline(row, color="yellow", lw=0.8)
-    axes[0].set_title(" | ".join(MODES[m].label for m in MODES) + f" — {faces} faces, "
+    axes[0].set_title(" | ".join(MODES[m].label for m in CLASSIC) + f" — {faces} faces, "
                       f"scanline row {row}", fontsize=9)
     axes[0].set_axis_off()
     face_row = frames["phong"].face[row]
@@ -171,8 +170,8 @@ def mach_bands(truth, frames: dict, faces: int, path: Path) -> Path:
                  label="truth")
     for mode, frame in frames.items():
         profile = scanline(frame.color, frame.face >= 0, row)
-        axes[1].plot(x, profile, color=COLORS[mode], lw=1, label=MODES[mode].label)
-        axes[2].plot(x[1:] - 0.5, np.diff(profile), color=COLORS[mode], lw=1,
+        axes[1].plot(x, profile, color=MODES[mode].color, lw=1, label=MODES[mode].label)
+        axes[2].plot(x[1:] - 0.5, np.diff(profile), color=MODES[mode].color, lw=1,
                      label=MODES[mode].label)
     truth_slope = np.diff(scanline(truth.color, truth.covered, row))
     axes[2].plot(x[1:] - 0.5, truth_slope, color="k", lw=2.5, alpha=0.35, label="truth")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from app.bench.answer import BUDGETS_LSB, answer_sentences
 from app.bench.metrics import HIGHLIGHT_FRACTION, PERCENTILE
-from app.shading import MODES
+from app.shading import CLASSIC, MODES
 
 TIMING_NOTE = {
     "wall": ("wall time per frame: `GLEngine.draw` (target clear and every object, no "
@@ -57,7 +57,7 @@ def _answer_table(answers: list[dict]) -> list[str]:
         rows.append([a["surface"], "{}x{}".format(*a["size"]), a["criterion"],
                      a["budget_lsb"], cell, *per_mode])
     return _table(["surface", "size", "criterion", "budget LSB", "cheapest",
-                   *[f"cheapest {MODES[m].label}" for m in MODES]], rows)
+                   *[f"cheapest {MODES[m].label}" for m in CLASSIC]], rows)
 
 
 def _programs(records: list[dict]) -> list[str]:
@@ -71,7 +71,7 @@ def _programs(records: list[dict]) -> list[str]:
              "compiled in) against the general one (uniform light arrays of the maximum size, "
              "a loop with run-time counts). The images must agree.".format(*first["size"]), ""]
     lines += _table(["method", "program", "ms/frame", "max |general − specialised|"], rows)
-    for mode in MODES:
+    for mode in CLASSIC:
         pair = {r["variant"]: r["time_ms"]["median"] for r in records if r["mode"] == mode}
         if len(pair) == 2 and pair["specialised"] > 0:
             lines.append(f"- {MODES[mode].label}: general / specialised time = "
@@ -116,7 +116,7 @@ def _ratio(mach: dict, key: str, mode: str) -> str:
 
 def _mach(mach: dict) -> list[str]:
     rows = [[label, f"{mach['max_step'][key]:.4f}", f"{mach['max_slope_jump'][key]:.4f}"]
-            for key, label in (*((m, MODES[m].label) for m in MODES), ("truth", "truth"))]
+            for key, label in (*((m, MODES[m].label) for m in CLASSIC), ("truth", "truth"))]
     return [f"Row {mach['row']} (through the true highlight) across the {mach['faces']}-face "
             f"sphere, at its {mach['edge_crossings']} crossings of a triangle edge inside the "
             "silhouette: the largest jump of intensity across an edge, |p[k+1] − p[k]|, and of "
@@ -124,7 +124,7 @@ def _mach(mach: dict) -> list[str]:
             "smooth surface does at the same columns. A jump in intensity is a visible edge; "
             "a jump in slope alone is seen as a Mach band.", "",
             *[f"- {MODES[m].label}: intensity jump {_ratio(mach, 'max_step', m)}, slope jump "
-              f"{_ratio(mach, 'max_slope_jump', m)} the truth's" for m in MODES], "",
+              f"{_ratio(mach, 'max_slope_jump', m)} the truth's" for m in CLASSIC], "",
             *_table(["", "max intensity jump at an edge", "max slope jump at an edge"], rows),
             "![Mach bands](mach_bands.png)", ""]
 

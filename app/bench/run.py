@@ -17,7 +17,7 @@ from app.bench.timing import Draw, general_uniforms, geometry_cost, time_blocks
 from app.bench.truth import TruthImage, cast, file_positions, surface_for
 from app.frame import Frame, assert_finite
 from app.prepared import MeshCache, prepare_scene
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC
 from app.uniforms import frame_uniforms
 
 
@@ -87,7 +87,7 @@ class Runner:
                 if key not in truths:  # the truth does not depend on the tessellation
                     truths[key] = self.truth(prepared, uniforms, surface.name)
                 frames = {}
-                for mode in MODE_NAMES:
+                for mode in CLASSIC:
                     error, frames[mode] = self.evaluate(prepared, uniforms, mode, truths[key])
                     records.append({"surface": surface.name, "mesh": surface.spec(value),
                                     "parameter": {surface.parameter: value},
@@ -97,7 +97,7 @@ class Runner:
                     self.step(f"{surface.name} {surface.parameter}={value} {_size_key(size)} "
                               f"{mode}")
                 blocks.append([Draw((value, key, mode), prepared, uniforms, mode)
-                               for mode in MODE_NAMES])
+                               for mode in CLASSIC])
                 self._keep(surface, value, size, truths[key], frames, geometry["faces"])
         times = self.time(*blocks)
         for record in records:
@@ -121,9 +121,9 @@ class Runner:
         uniforms = frame_uniforms(prepared)
         variants = (("specialised", False), ("general", True))
         times = self.time([Draw((mode, variant), prepared, uniforms, mode, general)
-                           for mode in MODE_NAMES for variant, general in variants])
+                           for mode in CLASSIC for variant, general in variants])
         records = []
-        for mode in MODE_NAMES:
+        for mode in CLASSIC:
             images = {}
             for variant, general in variants:
                 drawn = general_uniforms(uniforms) if general else uniforms
@@ -179,8 +179,8 @@ class Runner:
                                        "size": list(self.largest),
                                        "covered_pixels": int(truth.covered.sum()),
                                        "seconds": time.perf_counter() - start})
-            times = self.time([Draw(mode, case.coarse, uniforms, mode) for mode in MODE_NAMES])
-            for mode in MODE_NAMES:
+            times = self.time([Draw(mode, case.coarse, uniforms, mode) for mode in CLASSIC])
+            for mode in CLASSIC:
                 error, _ = self.evaluate(case.coarse, uniforms, mode, truth)
                 records.append({"mesh": case.name, "truth": case.truth_kind,
                                 "truth_faces": case.fine.face_count,
@@ -193,8 +193,8 @@ class Runner:
 def task_count(plan: Plan, mesh_count: int) -> int:
     """Progress steps: one per evaluated frame and one per timed block and pass."""
     blocks = sum(len(s.values) for s in plan.surfaces) * len(plan.sizes)
-    evaluated = (blocks * len(MODE_NAMES) + 2 * len(MODE_NAMES) + 2 * len(plan.shininess)
-                 + mesh_count * len(MODE_NAMES))
+    evaluated = (blocks * len(CLASSIC) + 2 * len(CLASSIC) + 2 * len(plan.shininess)
+                 + mesh_count * len(CLASSIC))
     return evaluated + (blocks + 2 + mesh_count) * plan.passes
 
 

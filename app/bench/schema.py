@@ -12,6 +12,8 @@ import math
 from functools import cache
 from pathlib import Path
 
+from app.shading import CLASSIC, MODE_NAMES
+
 SCHEMA_PATH = Path(__file__).with_name("results.schema.json")
 _ANNOTATIONS = {"$schema", "$id", "title", "description", "$defs"}
 _KEYWORDS = {"type", "enum", "properties", "required", "additionalProperties", "items",
@@ -30,7 +32,21 @@ _TYPES = {
 
 @cache
 def results_schema() -> dict:
-    return json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+    """The schema, with the method enumerations filled in from app.shading's table (the file
+    names no method, so a new one needs no edit here)."""
+    schema = json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+    defs = schema["$defs"]
+    defs["mode"]["enum"] = list(MODE_NAMES)
+    defs["per_mode"].update(_object_of({mode: {"$ref": "#/$defs/choice"} for mode in CLASSIC}))
+    number = {"type": "number", "minimum": 0}
+    defs["per_profile"].update(_object_of({"truth": number, **dict.fromkeys(CLASSIC, number)}))
+    return schema
+
+
+def _object_of(properties: dict) -> dict:
+    """An object with exactly these keys."""
+    return {"type": "object", "additionalProperties": False, "required": list(properties),
+            "properties": properties}
 
 
 def validate(value, schema: dict | None = None) -> list[str]:

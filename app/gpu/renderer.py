@@ -17,7 +17,7 @@ from app.gpu.shaders import ProgramCache
 from app.layout import ATTRIBUTES, PROVOKING, VERTEX_FORMAT, Layout
 from app.limits import MAX_LIGHTS
 from app.prepared import PreparedScene
-from app.shading import MODES
+from app.shading import MODES, for_mode
 from app.uniforms import FrameUniforms
 
 WIRE_COLOR = (1.0, 0.72, 0.2)  # amber: readable over dark and lit surfaces alike
@@ -111,7 +111,8 @@ class Renderer:
     # ---------------------------------------------------------------- drawing
     def program_for(self, mode: str, uniforms: FrameUniforms, general: bool = False,
                     face_ids: bool = False):
-        defines = {**uniforms.specialisation.defines(), "FACE_IDS": int(face_ids)}
+        spec = for_mode(uniforms.specialisation, mode)
+        defines = {**spec.defines(), "FACE_IDS": int(face_ids)}
         if general:  # the benchmark baseline: maximum-size arrays, counts at run time
             defines.update(GENERAL=1, NUM_POINT_LIGHTS=MAX_LIGHTS, NUM_DIR_LIGHTS=MAX_LIGHTS)
         shader = MODES[mode].shader

@@ -17,6 +17,7 @@ from app.prepared import PreparedScene
 from app.reference.raster import RasterTarget
 from app.reference.shade import Lighting, normalize_or
 from app.reference.vertex import mat_vec_f32
+from app.shading import MODES, for_mode
 from app.uniforms import FrameUniforms
 
 F64 = np.float64
@@ -80,10 +81,11 @@ def _colour_per_fragment(frags, front, lighting, two_sided):
     return lighting.shaded_output(frags.smooth["v_position_view"], normal)
 
 
-_STAGES = {
-    "flat": (_flat_varyings, _colour_from_vertex),
-    "gouraud": (_gouraud_varyings, _colour_from_vertex),
-    "phong": (_phong_varyings, _colour_per_fragment),
+# Mode.stage -> (the vertex stage's varyings, the fragment stage's colour)
+STAGE_FUNCTIONS = {
+    "centroid": (_flat_varyings, _colour_from_vertex),
+    "vertex": (_gouraud_varyings, _colour_from_vertex),
+    "fragment": (_phong_varyings, _colour_per_fragment),
 }
 
 
@@ -98,9 +100,9 @@ class ReferenceEngine:
         vertex stage's varyings, flat and Gouraud lighting included), raster (clip, cover,
         depth, interpolate) and fragment (the fragment stage: Phong lighting)."""
         width, height = uniforms.size
-        spec = uniforms.specialisation
+        spec = for_mode(uniforms.specialisation, mode)
         two_sided = spec.two_sided
-        varyings_for, colour_for = _STAGES[mode]
+        varyings_for, colour_for = STAGE_FUNCTIONS[MODES[mode].stage]
         target = RasterTarget(width, height)
         color = np.empty((height, width, 3), F64)
         color[:] = prepared.scene.render.background

@@ -29,18 +29,18 @@ def normalize_or(v: np.ndarray, fallback) -> np.ndarray:
                     np.broadcast_to(fallback, v.shape))
 
 
-def specular_power(R: np.ndarray, V: np.ndarray, alpha: float, form: str) -> np.ndarray:
-    """(R·V)^alpha where R·V > 0, else 0 (the inclusion rule), per the scene's form."""
+def specular_power(A: np.ndarray, B: np.ndarray, alpha: float, form: str) -> np.ndarray:
+    """(A·B)^alpha where A·B > 0, else 0 (the inclusion rule), per the scene's form."""
     if form == "stable":
-        w = R - V
-        d = 0.5 * dot(w, w)  # = 1 - R·V for unit vectors
+        w = A - B
+        d = 0.5 * dot(w, w)  # = 1 - A·B for unit vectors
         included = d < 1.0
-        ln_rv = np.log1p(-np.where(included, d, 0.0))
+        ln_ab = np.log1p(-np.where(included, d, 0.0))
     else:
-        rv = dot(R, V)
-        included = rv > 0.0
-        ln_rv = np.log(np.minimum(np.where(included, rv, 1.0), 1.0))
-    return np.where(included, np.exp(alpha * ln_rv), 0.0)
+        ab = dot(A, B)
+        included = ab > 0.0
+        ln_ab = np.log(np.minimum(np.where(included, ab, 1.0), 1.0))
+    return np.where(included, np.exp(alpha * ln_ab), 0.0)
 
 
 class Lighting:
@@ -70,10 +70,18 @@ class Lighting:
         if self.spec.diffuse:
             result += self.u_kd * i_d * ln[:, None]
         if self.spec.specular:
-            R = 2.0 * ln[:, None] * N - L
-            power = specular_power(R, V, self.u_shininess, self.spec.specular_form)
-            result += (self.u_ks * i_s) * np.where(view_defined, power, 0.0)[:, None]
+            term = np.where(view_defined, self.specular_term(N, L, V), 0.0)
+            result += (self.u_ks * i_s) * term[:, None]
         return np.where(lit[:, None], result, 0.0)
+
+    def specular_term(self, N, L, V) -> np.ndarray:
+        """The specular term's factor where L·N > 0, by the scene's specular model: Phong,
+        (R·V)^α with R = 2(L·N)N − L."""
+        form = self.spec.specular_form
+        if self.spec.specular_model == "phong":
+            R = 2.0 * dot(L, N)[:, None] * N - L
+            return specular_power(R, V, self.u_shininess, form)
+        raise ValueError(f"no specular model {self.spec.specular_model!r}")
 
     def shade(self, P: np.ndarray, N: np.ndarray) -> np.ndarray:
         """The equation at view-space points P (M, 3) with unit normals N (M, 3)."""

@@ -22,7 +22,7 @@ from app.loading import load
 from app.png_metadata import metadata
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.scene import Camera, Scene
-from app.shading import MODE_NAMES, MODES
+from app.shading import CLASSIC, MODES
 from app.uniforms import frame_uniforms
 from app.viewer.cull import CullPolicy
 from app.viewer.hud import listed
@@ -198,9 +198,10 @@ class ViewerCore:
         return self.orbit.camera()
 
     def views(self) -> list[View]:
-        """What is drawn: one mode full size, or every mode side by side (same camera)."""
+        """What is drawn: one mode full size, or the classic methods side by side (same
+        camera)."""
         state = self.state
-        modes = MODE_NAMES if state.compare else (state.mode,)
+        modes = CLASSIC if state.compare else (state.mode,)
         camera = self.camera()
         viewports = comparison_viewports(self.size, len(modes))
         if state.compare:
@@ -274,7 +275,7 @@ class ViewerCore:
     # ------------------------------------------------------------------ HUD facts
     def mode_label(self) -> str:
         if self.state.compare:
-            return "Comparison: " + " | ".join(MODES[m].label for m in MODE_NAMES)
+            return "Comparison: " + " | ".join(MODES[m].label for m in CLASSIC)
         return MODES[self.state.mode].label
 
     def title(self) -> str:

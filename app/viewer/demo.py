@@ -21,11 +21,12 @@ def demo_main(args) -> int:
     from app.io import check_output_path
     from app.outputs import write_frames
     from app.rendering import render_modes
-    from app.shading import MODE_NAMES
+    from app.shading import CLASSIC, MODES
 
     out = check_output_path(args.output, kinds=(".png",))
-    prepared, frames = render_modes(None, list(MODE_NAMES), None, "gl", 0, analysis=False)
+    prepared, frames = render_modes(None, list(CLASSIC), None, "gl", 0, analysis=False)
     write_frames(out, prepared, frames, "gl")
-    print(f"shadelab: {reason}, so no viewer; wrote the flat | Gouraud | Phong triptych of "
-          f"the default scene to {out}", file=sys.stderr)
+    labels = " | ".join(MODES[m].label for m in CLASSIC)
+    print(f"shadelab: {reason}, so no viewer; wrote the {labels} triptych of the default "
+          f"scene to {out}", file=sys.stderr)
     return 0

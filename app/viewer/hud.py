@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from app.shading import MODES
+from app.shading import MODES, SPECULAR_MODEL_TABLE
 
 
 def listed(values, unit: str = "") -> str:
@@ -24,7 +24,7 @@ def hud_lines(core) -> list[str]:
     state, prepared = core.state, core.prepared
     mode_line = core.mode_label()
     if not state.compare:
-        mode_line += f" ({MODES[state.mode].evaluated_at}): {MODES[state.mode].summary}"
+        mode_line += f" ({MODES[state.mode].stage}): {MODES[state.mode].summary}"
     shown = [f"terms: {state.term_view}"]
     if state.show_normals:
         shown.append("normals as colour")
@@ -32,7 +32,8 @@ def hud_lines(core) -> list[str]:
         shown.append("wireframe")
     render = prepared.scene.render
     shown.append("two-sided" if render.two_sided else "one-sided")
-    shown.append(f"specular {render.specular}")
+    shown.append(f"specular {SPECULAR_MODEL_TABLE[render.specular_model].label} "
+                 f"({render.specular})")
     if core.culled:
         shown.append("back faces skipped (closed meshes)")
     if state.light_orbit:

@@ -1,4 +1,5 @@
-"""The imgui parameter panel (F1): mode, material, lights, normals, crease angle, specular form.
+"""The imgui parameter panel (F1): mode, material, lights, normals, crease angle, specular
+model and form.
 
 Every edit goes through the ViewerState's edit methods and the core's handle(), exactly like
 a key press. Edits that re-prepare a mesh (crease angle, normal weighting) are applied when
@@ -12,7 +13,14 @@ from pathlib import Path
 from imgui_bundle import imgui
 
 from app.scene import NORMAL_SOURCES
-from app.shading import MODE_NAMES, MODES, SPECULAR_FORMS, TERM_VIEWS
+from app.shading import (
+    MODE_NAMES,
+    MODES,
+    SPECULAR_FORMS,
+    SPECULAR_MODEL_TABLE,
+    SPECULAR_MODELS,
+    TERM_VIEWS,
+)
 
 PANEL_WIDTH = 340
 SHININESS_RANGE = (0.0, 2000.0)
@@ -67,6 +75,11 @@ class Panel:
         changed, two_sided = imgui.checkbox("two-sided (B)", render.two_sided)
         if changed:
             core.handle(state.set_two_sided(two_sided))
+        labels = [SPECULAR_MODEL_TABLE[m].label for m in SPECULAR_MODELS]
+        changed, index = imgui.combo("specular model (M)",
+                                     SPECULAR_MODELS.index(render.specular_model), labels)
+        if changed:
+            core.handle(state.set_specular_model(SPECULAR_MODELS[index]))
         changed, index = imgui.combo("specular form", SPECULAR_FORMS.index(render.specular),
                                      list(SPECULAR_FORMS))
         if changed:

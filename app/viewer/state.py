@@ -17,7 +17,7 @@ import numpy as np
 from app.limits import MAX_SHININESS
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.scene import NORMAL_SOURCES, Light, Material, Scene, SceneObject
-from app.shading import MODE_NAMES, SPECULAR_FORMS, TERM_VIEWS
+from app.shading import MODE_NAMES, SPECULAR_FORMS, SPECULAR_MODELS, TERM_VIEWS
 
 SHININESS_STEP = 1.25  # + and - multiply or divide by this
 CREASE_STEP = 5.0  # degrees per [ or ]
@@ -73,6 +73,10 @@ class ViewerState:
             return self.set_term_view(views[(views.index(self.term_view) + 1) % len(views)])
         if action == "two_sided":
             return self.set_two_sided(not self.scene.render.two_sided)
+        if action == "specular_model":
+            model = self.scene.render.specular_model
+            return self.set_specular_model(
+                SPECULAR_MODELS[(SPECULAR_MODELS.index(model) + 1) % len(SPECULAR_MODELS)])
         if action in ("shininess_up", "shininess_down"):
             return self.scale_shininess(SHININESS_STEP if action == "shininess_up"
                                         else 1 / SHININESS_STEP)
@@ -131,6 +135,11 @@ class ViewerState:
         if form not in SPECULAR_FORMS:
             raise ValueError(f"unknown specular form {form!r}")
         return self._edit_render(specular=form)
+
+    def set_specular_model(self, model: str) -> Effect:
+        if model not in SPECULAR_MODELS:
+            raise ValueError(f"unknown specular model {model!r}")
+        return self._edit_render(specular_model=model)
 
     def set_crease_angle(self, degrees: float, index: int | None = None) -> Effect:
         """Object `index`'s crease angle (None: every object's), clamped to [0, 180]; the

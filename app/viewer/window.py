@@ -27,13 +27,15 @@ HIDDEN_FPS = 10.0  # minimised or zero-sized: poll events slowly, draw nothing
 
 def view_main(args) -> int:
     return run_viewer(path=args.path, window=args.window, size=args.size, samples=args.samples,
-                      screenshot_dir=args.screenshot_dir, mode=args.mode)
+                      screenshot_dir=args.screenshot_dir, mode=args.mode,
+                      specular_model=args.specular_model)
 
 
 def run_viewer(path=None, window=None, size=None, samples=0, screenshot_dir="screenshots",
-               mode=None, frames: int | None = None) -> int:
+               mode=None, frames: int | None = None, specular_model=None) -> int:
     """Open the viewer on PATH (None: the bundled scene) and run until the window closes.
-    `frames` stops after that many frames (tests, benchmarks). Returns the exit status."""
+    `frames` stops after that many frames (tests, benchmarks); `specular_model` overrides the
+    scene's. Returns the exit status."""
     name = window or DEFAULT_WINDOW
     choices = mglw.find_window_classes()
     if name not in choices:
@@ -47,6 +49,8 @@ def run_viewer(path=None, window=None, size=None, samples=0, screenshot_dir="scr
     app = ViewerApp(ctx=wnd.ctx, wnd=wnd, timer=Timer(),
                     core=ViewerCore(wnd.ctx, samples=samples, screenshot_dir=screenshot_dir))
     app.core.show(loaded, mode)
+    if specular_model is not None:
+        app.core.handle(app.core.state.set_specular_model(specular_model))
     _run(app, frames)
     return 0
 

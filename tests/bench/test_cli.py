@@ -12,6 +12,7 @@ import pytest
 from PIL import Image
 
 from app.bench.schema import validate
+from app.shading import CLASSIC
 from tests.paths import REPO
 
 QUICK_LIMIT_S = 240  # the brief's budget is 2 minutes on 2 cores; twice that is a hang
@@ -62,7 +63,7 @@ def test_quick_results_validate_and_are_finite(quick_run):
     assert numbers and all(math.isfinite(x) for x in numbers)
     modes = {r["mode"] for r in results["sweeps"]}
     sizes = {tuple(r["size"]) for r in results["sweeps"]}
-    assert modes == {"flat", "gouraud", "phong"} and len(sizes) >= 2
+    assert modes == set(CLASSIC) and len(sizes) >= 2
     assert {r["surface"] for r in results["sweeps"]} == {"sphere", "torus"}
     assert all(r["time_ms"]["median"] > 0 for r in results["sweeps"])
 

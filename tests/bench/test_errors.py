@@ -8,7 +8,7 @@ import pytest
 
 from app.bench.metrics import error_stats
 from app.bench.truth import cast
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC
 from app.uniforms import frame_uniforms
 from tests.bench.scenes import sphere_scene
 
@@ -24,7 +24,7 @@ def highlight_rms(bench_engine):
         prepared = sphere_scene(level, SIZE)
         uniforms = frame_uniforms(prepared)
         truth = truth or cast(prepared, uniforms)  # independent of the tessellation
-        for mode in MODE_NAMES:
+        for mode in CLASSIC:
             stats = error_stats(bench_engine.render(prepared, uniforms, mode), truth)
             assert stats["highlight_pixels"] > 50  # the region is there to be measured
             table[level, mode] = stats["highlight_float"]["rms"]
@@ -35,7 +35,7 @@ def highlight_rms(bench_engine):
 def test_highlight_error_flat_above_gouraud_above_phong(highlight_rms, level):
     # From 1,280 faces up; at 20-320 faces a vertex near the peak can smear Gouraud's
     # highlight over a wider area than flat's one-colour facets err (the report shows it).
-    flat, gouraud, phong = (highlight_rms[level, m] for m in ("flat", "gouraud", "phong"))
+    flat, gouraud, phong = (highlight_rms[level, m] for m in CLASSIC)
     assert flat > gouraud > phong, (flat, gouraud, phong)
 
 

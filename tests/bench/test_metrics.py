@@ -12,6 +12,7 @@ from app.bench.metrics import HIGHLIGHT_FRACTION, error_stats
 from app.bench.schema import validate
 from app.bench.truth import TruthImage
 from app.frame import Frame, to_unorm8
+from app.shading import CLASSIC
 
 
 def _truth(color, covered, specular):
@@ -79,7 +80,7 @@ def _minimal_results():
     error = {"compared_pixels": 10, "highlight_pixels": 2, "silhouette_pixels": 1,
              "silhouette_fraction": 0.1, "float": summary, "lsb": summary,
              "highlight_float": summary, "highlight_lsb": summary}
-    per_profile = {"truth": 0.1, "flat": 0.2, "gouraud": 0.1, "phong": 0.1}
+    per_profile = {"truth": 0.1, **dict.fromkeys(CLASSIC, 0.2)}
     return {
         "schema_version": 1, "command": "shadelab bench --quick --out x", "quick": True,
         "started_utc": "2026-01-01T00:00:00+00:00", "duration_s": 1.0,
@@ -98,7 +99,7 @@ def _minimal_results():
         "mach_bands": {"faces": 80, "row": 3, "edge_crossings": 2, "max_step": per_profile,
                        "max_slope_jump": per_profile},
         "answers": [{"surface": "sphere", "size": [8, 8], "criterion": "p99", "budget_lsb": 1,
-                     "best": None, "per_mode": {"flat": None, "gouraud": None, "phong": None}}],
+                     "best": None, "per_mode": dict.fromkeys(CLASSIC)}],
         "files": ["report.md"],
     }
 

@@ -21,6 +21,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
+from app.shading import MODE_NAMES
 from tests.hard_cases.fuzz import (
     FUZZ_EXAMPLES,
     check,
@@ -141,7 +142,7 @@ def documents(draw):
     data = text.encode()
     if garble == "bytes":
         data = data + draw(st.binary(min_size=1, max_size=8))
-    return data, draw(st.sampled_from(["phong", "flat", "gouraud", "all"])), \
+    return data, draw(st.sampled_from([*MODE_NAMES, "all"])), \
         draw(st.sampled_from(["gl", "numpy"]))
 
 

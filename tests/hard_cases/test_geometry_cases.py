@@ -389,7 +389,7 @@ def test_mirrored_object_is_the_mirror_image_with_front_faces_kept(engines, meas
 def test_a_camera_looking_along_up_is_refused_and_the_orbit_camera_never_gets_there(engines,
                                                                                     tmp_path):
     # look_at is NaN when the view direction is parallel to up (docs/llvmpipe.md#large-coordinates).
-    # A scene file with such a camera is refused by the loader (tests/test_scene.py checks up
+    # A scene file with such a camera is refused by the loader (tests/test_scene_file.py checks up
     # parallel); here: anti-parallel and within 1e-9 rad, and the same camera handed to the API,
     # which used to render an empty image without a word. The viewer's orbit camera clamps its
     # pitch: at the clamp the render is finite and agreeing on both engines.

@@ -17,7 +17,7 @@ import pytest
 
 from app.reference.shade import Lighting
 from app.scene import Camera, Material
-from app.shading import MODE_NAMES, Specialisation
+from app.shading import MODE_NAMES, MODES, Specialisation
 from app.uniforms import frame_uniforms
 from tests.analytic import equation, pixel_rays, unit
 from tests.hard_cases.both import eight_bit_holds, render_both, render_modes
@@ -178,9 +178,9 @@ def test_alpha_zero_on_a_plane_is_ks_is_where_r_dot_v_is_positive_and_zero_elsew
     r_dot_v = -(rays @ r)  # V = -ray direction
     decided = np.abs(r_dot_v) > 1e-5
     expected = np.where(r_dot_v > 0, np.float32(0.75), 0.0)
-    for mode in ("phong", "gouraud", "flat"):
+    for mode in MODE_NAMES:
         pair = render_both(engines, prepared, mode)
-        if mode != "phong":
+        if MODES[mode].stage != "fragment":
             continue  # per vertex / per triangle: the sign is sampled elsewhere; agreement only
         for frame in pair.frames:
             np.testing.assert_array_equal(frame.color[..., 0][decided], expected[decided])

@@ -19,7 +19,7 @@ from app import api
 from app.cli import main as cli_main
 from app.gpu import renderer as renderer_module
 from app.gpu.offscreen import OffscreenTarget
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC, MODE_NAMES
 from app.uniforms import frame_uniforms
 from app.viewer.core import ViewerCore, load_for_view
 from app.viewer.hud import hud_lines
@@ -85,16 +85,16 @@ def test_modes_differ(core):
             assert np.count_nonzero(images[i] != images[j]) > 0, (MODE_NAMES[i], MODE_NAMES[j])
 
 
-def test_comparison_view_is_three_renders_side_by_side(core):
-    core.resize((3 * 40, 60))
+def test_comparison_view_is_the_classic_renders_side_by_side(core):
+    core.resize((len(CLASSIC) * 40, 60))
     core.act("compare")
     shot, text = screenshot(core)
-    assert text["mode"] == ",".join(MODE_NAMES)
-    viewports = comparison_viewports(core.size, 3)
-    assert [v[2] for v in viewports] == [40, 40, 40]
+    assert text["mode"] == ",".join(CLASSIC)
+    viewports = comparison_viewports(core.size, len(CLASSIC))
+    assert [v[2] for v in viewports] == [40] * len(CLASSIC)
     camera = panel_camera(core.prepared.scene.camera, core.size, (40, 60))
     assert camera.fov_y > core.prepared.scene.camera.fov_y  # narrow panels see more
-    for mode, (x, _, width, height) in zip(MODE_NAMES, viewports, strict=True):
+    for mode, (x, _, width, height) in zip(CLASSIC, viewports, strict=True):
         panel = api.render(core.prepared, mode, (width, height), camera=camera,
                            analysis=False).color8
         assert np.array_equal(shot[:, x:x + width], panel), mode

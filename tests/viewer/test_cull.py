@@ -11,6 +11,7 @@ from app import api
 from app.gpu.offscreen import OffscreenTarget
 from app.gpu.renderer import Renderer
 from app.meshes import load_mesh, with_normals
+from app.shading import MODE_NAMES
 from app.uniforms import frame_uniforms
 from app.viewer.cull import beyond_near_plane, closed_outward
 from app.viewer.orbit import ORBIT_DEGREES_PER_PIXEL, OrbitCamera
@@ -44,7 +45,7 @@ def test_the_near_plane_rule():
     assert not beyond_near_plane(prepared, frame_uniforms(prepared, orbit.camera()))
 
 
-@pytest.mark.parametrize("mode", ["flat", "gouraud", "phong"])
+@pytest.mark.parametrize("mode", MODE_NAMES)
 def test_skipping_back_faces_of_closed_meshes_changes_no_pixel(egl_ctx, mode):
     # A torus at a tilt (self-occluding, non-convex) and the default scene's two objects.
     for path in ("builtin:torus?major=1&minor=0.45", None):

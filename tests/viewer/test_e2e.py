@@ -25,7 +25,7 @@ from PIL import Image
 from app import api
 from app.cli import main as cli_main
 from app.resources import scenes_dir
-from app.shading import MODE_NAMES, MODES
+from app.shading import CLASSIC, MODE_NAMES, MODES
 from app.viewer.views import comparison_viewports, panel_camera
 from tests.cli_util import REPO
 
@@ -174,8 +174,8 @@ def test_viewer_window_keys_screenshots_and_clean_exit(tmp_path):
         session = Session(display, tmp_path)
         session.wait(lambda: "Phong" in session.title(), START_SECONDS, "the first frame")
         shots = {}
-        for key, mode in zip("123", MODE_NAMES, strict=True):
-            session.select(key, MODES[mode].label)
+        for mode in MODE_NAMES:
+            session.select(MODES[mode].keys[0].lower(), MODES[mode].label)
             shots[mode] = session.screenshot()
         session.select("c", "Comparison")
         shots["compare"] = session.screenshot()
@@ -213,12 +213,12 @@ def test_viewer_window_keys_screenshots_and_clean_exit(tmp_path):
             assert np.count_nonzero(images[a][0] != images[b][0]) > 0, (a, b)
 
     compare, text = images["compare"]
-    assert text["mode"] == ",".join(MODE_NAMES)
+    assert text["mode"] == ",".join(CLASSIC)
     scene = api.load(scene_path())
-    viewports = comparison_viewports(SIZE, len(MODE_NAMES))
+    viewports = comparison_viewports(SIZE, len(CLASSIC))
     camera = panel_camera(scene.camera, SIZE, viewports[0][2:])
     prepared = api.prepare(scene)
-    for mode, (x, _, width, height) in zip(MODE_NAMES, viewports, strict=True):
+    for mode, (x, _, width, height) in zip(CLASSIC, viewports, strict=True):
         panel = api.render(prepared, mode, (width, height), camera=camera,
                            analysis=False).color8.astype(np.int16)
         assert np.abs(compare[:, x:x + width] - panel).max() <= 1, mode
