@@ -73,6 +73,7 @@ class SpecularModel:
 
 SPECULAR_MODEL_TABLE: dict[str, SpecularModel] = {m.name: m for m in (
     SpecularModel("phong", "Phong", 1, "(R·V)^α, R the mirror image of L about N"),
+    SpecularModel("blinn", "Blinn-Phong", 2, "(N·H)^α, H = normalize(L + V)"),
 )}
 SPECULAR_MODELS = tuple(SPECULAR_MODEL_TABLE)
 

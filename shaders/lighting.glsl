@@ -63,11 +63,17 @@ float specular_power(vec3 A, vec3 B, float alpha) {
 }
 
 // The specular term's factor for unit N, L, V where L·N > 0, by the scene's specular model
-// (docs/model.md#specular-models): SPECULAR_MODEL 1, Phong: (R·V)^α, R = 2(L·N)N − L.
+// (docs/model.md#specular-models): SPECULAR_MODEL 1, Phong: (R·V)^α, R = 2(L·N)N − L;
+// 2, Blinn-Phong: (N·H)^α, H = normalize(L + V), none where H is undefined (L = −V).
 float specular_term(vec3 N, vec3 L, vec3 V) {
 #if SPECULAR_MODEL == 1
     vec3 R = 2.0 * dot(L, N) * N - L;
     return specular_power(R, V, u_shininess);
+#elif SPECULAR_MODEL == 2
+    vec3 h = L + V;
+    float h2 = dot(h, h);
+    if (!(h2 > UNDEFINED_LENGTH2)) return 0.0;
+    return specular_power(h * inversesqrt(h2), N, u_shininess);
 #endif
 }
 

@@ -76,11 +76,18 @@ class Lighting:
 
     def specular_term(self, N, L, V) -> np.ndarray:
         """The specular term's factor where L·N > 0, by the scene's specular model: Phong,
-        (R·V)^α with R = 2(L·N)N − L."""
+        (R·V)^α with R = 2(L·N)N − L; Blinn-Phong, (N·H)^α with H = normalize(L + V), none
+        where H is undefined (L = −V)."""
         form = self.spec.specular_form
         if self.spec.specular_model == "phong":
             R = 2.0 * dot(L, N)[:, None] * N - L
             return specular_power(R, V, self.u_shininess, form)
+        if self.spec.specular_model == "blinn":
+            h = L + V
+            h2 = dot(h, h)
+            defined = h2 > UNDEFINED_LENGTH2
+            H = h / np.sqrt(np.where(defined, h2, 1.0))[:, None]
+            return np.where(defined, specular_power(H, N, self.u_shininess, form), 0.0)
         raise ValueError(f"no specular model {self.spec.specular_model!r}")
 
     def shade(self, P: np.ndarray, N: np.ndarray) -> np.ndarray:
