@@ -6,7 +6,7 @@ import sys
 
 from app.errors import ShadelabError
 from app.io import check_output_path
-from app.outputs import write_frames
+from app.outputs import panel_names, write_frames
 from app.rendering import render_modes
 from app.shading import CLASSIC, SPECULAR_MODELS
 
@@ -24,6 +24,6 @@ def render_main(args) -> int:
                                     analysis, models)
     write_frames(out, prepared, frames, args.engine)
     w, h = frames[0].size
-    print(f"shadelab: wrote {out} ({w}x{h}, {', '.join(f.mode for f in frames)}, "
+    print(f"shadelab: wrote {out} ({w}x{h}, {'; '.join(panel_names(frames))}, "
           f"{args.engine})", file=sys.stderr)
     return 0

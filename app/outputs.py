@@ -35,7 +35,11 @@ def triptych(frames: list[Frame], labels: list[str]) -> np.ndarray:
     bar = max(18, round(height * 0.07))
     canvas = Image.new("RGB", (width * len(frames), height + bar), (32, 32, 32))
     draw = ImageDraw.Draw(canvas)
-    font = label_font(max(10, round(bar * 0.7)))
+    size = max(10, round(bar * 0.7))
+    font = label_font(size)
+    while size > 6 and max(draw.textlength(label, font=font) for label in labels) > width - 4:
+        size -= 1  # long labels (method and model) on narrow panels: a smaller font
+        font = label_font(size)
     for i, (frame, label) in enumerate(zip(frames, labels, strict=True)):
         canvas.paste(Image.fromarray(frame.color8, "RGB"), (i * width, bar))
         draw.text((i * width + width / 2, bar / 2), label, fill=(235, 235, 235), font=font,
@@ -44,16 +48,25 @@ def triptych(frames: list[Frame], labels: list[str]) -> np.ndarray:
 
 
 def panel_labels(frames: list[Frame]) -> list[str]:
-    """Each panel's label: its method, its specular model, or both, whichever vary."""
+    """Each panel's label in a figure: its method, its specular model, or both, whichever
+    vary from panel to panel."""
+    return _panels(frames, lambda mode: MODES[mode].label,
+                   lambda model: f"{SPECULAR_MODEL_TABLE[model].label} specular")
+
+
+def panel_names(frames: list[Frame]) -> list[str]:
+    """The same, by name: 'phong', or 'phong, blinn' where the specular models vary."""
+    return _panels(frames, str, str)
+
+
+def _panels(frames, method, model) -> list[str]:
     modes = [frame.mode for frame in frames]
     models = [frame.info["specular_model"] for frame in frames]
-    method = [MODES[m].label for m in modes]
-    model = [f"{SPECULAR_MODEL_TABLE[m].label} specular" for m in models]
     if len(set(models)) == 1:
-        return method
+        return [method(m) for m in modes]
     if len(set(modes)) == 1:
-        return model
-    return [f"{a}, {b}" for a, b in zip(method, model, strict=True)]
+        return [model(m) for m in models]
+    return [f"{method(a)}, {model(b)}" for a, b in zip(modes, models, strict=True)]
 
 
 def write_frames(out, prepared: PreparedScene, frames: list[Frame], engine: str) -> None:

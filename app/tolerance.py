@@ -23,7 +23,10 @@ D = max_c Σ_m kd·i_md and S = max_c Σ_m ks·i_ms (the object's diffuse and sp
   least as far from the surface as the eye). Diffuse: |δ(L·N)| <= δN + δL = 3A, times D.
   Specular: the angle between R and V moves by <= 2δN + δL + δV = 6A, and
   d/dθ cos^α θ = α sin θ cos^(α-1) θ <= sqrt(α) (its maximum, at tan²θ = 1/(α-1), is
-  sqrt(α)·(1-1/α)^((α-1)/2)): <= 6A·sqrt(α)·S. For α < 1 the lobe has a cusp at R·V = 0 and
+  sqrt(α)·(1-1/α)^((α-1)/2)): <= 6A·sqrt(α)·S. Blinn-Phong's angle between N and H moves by
+  <= δN + δH with δH <= (δL + δV)/|L + V|, so within 2A + 2A < 6A while L and V are within
+  120° of each other (|L + V| >= 1); beyond, δH grows like 1/|L + V| and the bound is not a
+  proof (the highlight then lies at grazing light). For α < 1 the lobe has a cusp at R·V = 0 and
   sqrt(max(α, 1)) does not bound it there; the model's own cut-offs (L·N = 0, R·V = 0) are
   discontinuities that no tolerance covers, where GPU and reference may round apart.
 """

@@ -77,23 +77,25 @@ def camera_planes(prepared: PreparedScene, camera: Camera) -> tuple[float, float
 
 
 def _light_arrays(prepared: PreparedScene, view: np.ndarray) -> dict[str, np.ndarray]:
-    values: dict[str, np.ndarray] = {}
+    """Every light uniform, (0, 3) arrays where a kind has no light (only the general
+    program declares arrays then: the upload pads them with zeros)."""
     lights = prepared.scene.lights
     points = [light for light in lights if light.kind == "point"]
     dirs = [light for light in lights if light.kind == "directional"]
-    if points:
-        pos = np.array([(*light.position, 1.0) for light in points], np.float64)
-        values["u_point_position_view"] = (pos @ view.T)[:, :3].astype(F32)
-        values["u_point_diffuse"] = np.array([light.diffuse for light in points], F32)
-        values["u_point_specular"] = np.array([light.specular for light in points], F32)
-    if dirs:
-        d = np.array([light.direction for light in dirs], np.float64) @ view[:3, :3].T
-        values["u_dir_direction_view"] = (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(F32)
-        values["u_dir_diffuse"] = np.array([light.diffuse for light in dirs], F32)
-        values["u_dir_specular"] = np.array([light.specular for light in dirs], F32)
-    values["u_point_count"] = np.int32(len(points))  # the general program only
-    values["u_dir_count"] = np.int32(len(dirs))
-    return values
+    rgb = lambda chosen, name: np.array([getattr(light, name) for light in chosen],  # noqa: E731
+                                        F32).reshape(-1, 3)
+    pos = np.array([(*light.position, 1.0) for light in points], np.float64).reshape(-1, 4)
+    d = np.array([light.direction for light in dirs], np.float64).reshape(-1, 3) @ view[:3, :3].T
+    return {
+        "u_point_position_view": (pos @ view.T)[:, :3].astype(F32),
+        "u_point_diffuse": rgb(points, "diffuse"),
+        "u_point_specular": rgb(points, "specular"),
+        "u_dir_direction_view": (d / np.linalg.norm(d, axis=1, keepdims=True)).astype(F32),
+        "u_dir_diffuse": rgb(dirs, "diffuse"),
+        "u_dir_specular": rgb(dirs, "specular"),
+        "u_point_count": np.int32(len(points)),  # the general program only
+        "u_dir_count": np.int32(len(dirs)),
+    }
 
 
 def frame_uniforms(prepared: PreparedScene, camera: Camera | None = None,

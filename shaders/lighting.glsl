@@ -54,11 +54,13 @@ float specular_power(vec3 A, vec3 B, float alpha) {
         ? -d * (1.0 + d * (0.5 + d * (1.0 / 3.0 + d * (0.25 + d * 0.2))))   // log1p(−d) series
         : log(1.0 - d);
     return exp(alpha * ln_ab);
-#else
+#elif SPECULAR_FORM == 2
     // naive: pow(A·B, α); the base is clamped to 1 (A·B may round to 1 + 1 ulp)
     float ab = dot(A, B);
     if (ab <= 0.0) return 0.0;
     return pow(min(ab, 1.0), alpha);
+#else
+#error SPECULAR_FORM is none of the ids of SPECULAR_FORM_IDS in app/shading.py
 #endif
 }
 
@@ -74,6 +76,8 @@ float specular_term(vec3 N, vec3 L, vec3 V) {
     float h2 = dot(h, h);
     if (!(h2 > UNDEFINED_LENGTH2)) return 0.0;
     return specular_power(h * inversesqrt(h2), N, u_shininess);
+#else
+#error SPECULAR_MODEL is none of the defines of SPECULAR_MODEL_TABLE in app/shading.py
 #endif
 }
 

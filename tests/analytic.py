@@ -11,11 +11,12 @@ def unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def equation(P, N, *, ka, kd, ks, alpha, ambient, lights):
+def equation(P, N, *, ka, kd, ks, alpha, ambient, lights, model="phong"):
     """I at view-space points P (M,3) with unit normals N (M,3).
 
     lights: list of (kind, vector_view, i_d, i_s), vector = position (point) or unit
-    direction towards the light (directional). Terms only where their dots are positive."""
+    direction towards the light (directional). Terms only where their dots are positive.
+    model: "phong", (R·V)^alpha; "blinn", (N·H)^alpha with H the unit halfway vector."""
     P, N = np.atleast_2d(P).astype(np.float64), np.atleast_2d(N).astype(np.float64)
     I = np.zeros_like(P) + np.asarray(ka, np.float64) * np.asarray(ambient, np.float64)  # noqa: E741
     V = unit(-P)
@@ -23,8 +24,13 @@ def equation(P, N, *, ka, kd, ks, alpha, ambient, lights):
         L = unit(np.asarray(vector, np.float64) - P) if kind == "point" else \
             np.broadcast_to(unit(vector), P.shape)
         ln = np.sum(L * N, axis=1)
-        R = 2 * ln[:, None] * N - L
-        rv = np.sum(R * V, axis=1)
+        if model == "phong":
+            R = 2 * ln[:, None] * N - L
+            rv = np.sum(R * V, axis=1)
+        else:  # blinn: the lobe about the halfway vector (none where L = -V)
+            halfway = L + V
+            length = np.linalg.norm(halfway, axis=1)
+            rv = np.sum(halfway * N, axis=1) / np.where(length > 0, length, np.inf)
         diffuse = np.where(ln > 0, ln, 0.0)
         with np.errstate(divide="ignore", invalid="ignore"):
             spec = np.where((ln > 0) & (rv > 0), np.power(np.clip(rv, 1e-300, 1), alpha), 0.0)

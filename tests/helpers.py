@@ -30,7 +30,7 @@ def mesh_with_normals(positions, faces, normals=None, name="arrays") -> MeshWith
 
 def array_scene(objects, *, lights, camera: Camera, size=(64, 64), ambient=(0.0, 0.0, 0.0),
                 two_sided=False, specular="stable", background=(0.0, 0.0, 0.0),
-                mode="phong") -> PreparedScene:
+                mode="phong", specular_model=RenderSettings.specular_model) -> PreparedScene:
     """objects: list of (MeshWithNormals, Material) or (MeshWithNormals, Material, dict of
     translate/rotate/scale)."""
     prepared_objects, specs, offset = [], [], 0
@@ -49,7 +49,8 @@ def array_scene(objects, *, lights, camera: Camera, size=(64, 64), ambient=(0.0,
         offset += layout.face_count
     scene = Scene(camera=camera, objects=tuple(specs), lights=tuple(lights), ambient=ambient,
                   render=RenderSettings(size=size, background=background, mode=mode,
-                                        two_sided=two_sided, specular=specular))
+                                        two_sided=two_sided, specular=specular,
+                                        specular_model=specular_model))
     centers = np.array([o.model[:3, 3] for o in prepared_objects])
     radius = max(float(np.linalg.norm(c)) + o.radius * max(map(abs, o.spec.scale))
                  for c, o in zip(centers, prepared_objects, strict=True))

@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from app import api
-from app.shading import CLASSIC
+from app.shading import CLASSIC, SPECULAR_MODELS
 from tests.cli_util import REPO, assert_clean_error, loaded_from, modules_loaded_by, run_cli
 
 SCENE = REPO / "assets" / "scenes" / "sphere.toml"
@@ -83,6 +83,22 @@ def test_mode_all_is_the_classic_methods_labelled_each_the_single_render(tmp_pat
     assert Image.open(out).text["mode"] == ",".join(CLASSIC)
 
 
+def test_specular_model_all_is_one_labelled_panel_per_model(tmp_path):
+    out = render_cli(tmp_path, "models.npz", "--mode", "phong", "--specular-model", "all")
+    with np.load(out) as data:
+        assert list(data["specular_models"]) == list(SPECULAR_MODELS)
+        assert list(data["modes"]) == ["phong"] * len(SPECULAR_MODELS)
+        colors = data["color"]
+    assert colors.shape[0] == len(SPECULAR_MODELS)
+    assert np.abs(colors[0] - colors[1]).max() > 0.05  # the highlights differ
+    png = render_cli(tmp_path, "models.png", "--mode", "phong", "--specular-model", "all")
+    image = Image.open(png)
+    assert image.width == len(SPECULAR_MODELS) * 96
+    assert image.text["specular_model"] == ",".join(SPECULAR_MODELS)
+    single = render_cli(tmp_path, "blinn.png", "--mode", "phong", "--specular-model", "blinn")
+    assert json.loads(Image.open(single).text["options"])["specular_model"] == "blinn"
+
+
 def test_no_path_renders_the_bundled_default_scene(tmp_path):
     out = tmp_path / "default.png"
     result = run_cli("render", "-o", out, "--size", "64x36")
@@ -118,6 +134,7 @@ def test_msaa_samples_antialias_edges(tmp_path):
     (["render", "-o", "{tmp}/a.png", "--size", "0x5"], ["size must be 1..8192"]),
     (["render", "-o", "{tmp}/a.png", "--size", "big"], ["expected WIDTHxHEIGHT"]),
     (["render", "-o", "{tmp}/a.png", "--mode", "sepia"], ["invalid choice"]),
+    (["render", "-o", "{tmp}/a.png", "--specular-model", "cook"], ["invalid choice"]),
     (["render", "-o", "{tmp}/a.png", "--samples", "3"], ["power of two"]),
     (["render", "-o", "{tmp}/a.png", "--engine", "numpy", "--samples", "4"], ["--samples"]),
     (["render", "builtin:knot", "-o", "{tmp}/a.png"], ["builtin:knot", "unknown builtin"]),

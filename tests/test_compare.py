@@ -62,11 +62,19 @@ def test_out_writes_one_heat_map_per_mode(tmp_path):
     result = run_cli("compare", SPHERE, "--size", "96x64", "--out", out)
     assert result.returncode == 0, result.stderr
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["flat-error.png", "gouraud-error.png", "phong-error.png"]
+    assert names == sorted(f"{mode}-error.png" for mode in MODE_NAMES)
     for name in names:
         image = np.asarray(Image.open(out / name))
         assert image.shape == (64, 96, 3)
         assert len(np.unique(image.reshape(-1, 3), axis=0)) > 2  # background plus errors
+
+
+def test_the_specular_model_option_is_compared_too():
+    result = run_cli("compare", SPHERE, "--size", "96x64", "--mode", "phong",
+                     "--specular-model", "blinn", "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["ok"] and [r["mode"] for r in report["results"]] == ["phong"]
 
 
 def test_mode_single_compares_one_mode():

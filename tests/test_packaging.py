@@ -27,8 +27,9 @@ def test_the_wheel_carries_shaders_assets_and_the_console_script(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
     for shader in (REPO / "shaders").iterdir():
         assert f"app/shaders/{shader.name}" in names
-    for scene in (REPO / "assets" / "scenes").glob("*.toml"):
-        assert f"app/assets/scenes/{scene.name}" in names
+    scenes = REPO / "assets" / "scenes"
+    for scene in scenes.rglob("*.toml"):
+        assert f"app/assets/scenes/{scene.relative_to(scenes)}" in names
     entry_points = next(n for n in names if n.endswith("entry_points.txt"))
     assert "shadelab = app.cli:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
 

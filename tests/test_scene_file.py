@@ -13,6 +13,7 @@ from app.errors import ShadelabError
 from app.resources import scenes_dir
 from app.scene import Camera, Light, Material, RenderSettings, Scene, SceneObject
 from app.scene_file import load_scene, parse_scene
+from app.shading import MODE_NAMES, SPECULAR_MODELS
 from tests.cli_util import assert_clean_error, run_cli
 
 GOOD = """
@@ -64,7 +65,8 @@ def test_a_good_scene_loads_with_defaults_and_paths_relative_to_the_file(tmp_pat
     assert scene.objects[0].normals == "file" and scene.render.two_sided is False
 
 
-@pytest.mark.parametrize("path", sorted(scenes_dir().glob("*.toml")), ids=lambda p: p.name)
+@pytest.mark.parametrize("path", sorted(scenes_dir().rglob("*.toml")),
+                         ids=lambda p: str(p.relative_to(scenes_dir())))
 def test_bundled_scenes_load(path):
     scene = load_scene(path)
     assert scene.objects
@@ -75,6 +77,8 @@ BAD = [
     (GOOD.replace("fov_y = 40", "fov_y = 40\nzoom = 2"), "unknown key 'zoom'"),
     (GOOD.replace("[ambient]", "[ambiant]"), "unknown table or key 'ambiant'"),
     (GOOD.replace('mode = "gouraud"', 'mode = "sepia"'), "[render] mode: must be one of"),
+    (GOOD.replace('mode = "gouraud"', 'specular_model = "cook"'),
+     "[render] specular_model: must be one of " + ", ".join(SPECULAR_MODELS)),
     (GOOD.replace("eye = [0, 1, 4]", 'eye = "here"'), "[camera] eye: expected a list of 3"),
     (GOOD.replace("eye = [0, 1, 4]", "eye = [0, 1]"), "[camera] eye: expected a list of 3"),
     (GOOD.replace("eye = [0, 1, 4]", "eye = [0, true, 4]"), "eye[1]: expected a number"),
@@ -157,6 +161,13 @@ def test_the_mesh_cache_keeps_at_most_its_limit_most_recent_first():
     assert [key[0] for key in cache.laid_out] == ["builtin:cone?sections=5",
                                                  "builtin:cone?sections=4"]
     assert sorted(cache.loaded) == ["builtin:cone?sections=4", "builtin:cone?sections=5"]
+
+
+@pytest.mark.parametrize("mode", MODE_NAMES)
+@pytest.mark.parametrize("model", SPECULAR_MODELS)
+def test_every_method_and_specular_model_of_the_tables_is_accepted(mode, model):
+    scene = parse_scene({**MINIMAL, "render": {"mode": mode, "specular_model": model}})
+    assert (scene.render.mode, scene.render.specular_model) == (mode, model)
 
 
 MINIMAL = {"camera": {"eye": [0, 1, 4]}, "light": [{"kind": "point", "position": [1, 2, 3]}],

@@ -2,18 +2,25 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import pytest
 
 from app.scene import Camera, Light, Material, Scene, SceneObject
 from app.shading import (
+    CLASSIC,
     MODE_NAMES,
     MODES,
     SPECULAR_FORM_IDS,
     SPECULAR_FORMS,
+    SPECULAR_MODEL_TABLE,
+    SPECULAR_MODELS,
+    STAGES,
     TERM_VIEWS,
+    Mode,
     Specialisation,
+    for_mode,
     specialise,
 )
 from tests.paths import REPO
@@ -35,6 +42,38 @@ def test_every_mode_names_shaders_that_exist(name):
     assert mode.name == name and mode.label and mode.summary
     for stage in ("vert", "frag"):
         assert (REPO / "shaders" / f"{mode.shader}.{stage}").is_file()
+
+
+@pytest.mark.parametrize("name", MODE_NAMES)
+def test_every_mode_has_a_stage_a_plot_colour_and_valid_defines(name):
+    mode = MODES[name]
+    assert mode.stage in STAGES and re.fullmatch(r"#[0-9a-f]{6}", mode.color)
+    fields = Specialisation.__dataclass_fields__
+    assert all(field in fields for field, _ in mode.defines)
+
+
+def test_the_classic_set_is_part_of_the_table():
+    assert set(CLASSIC) <= set(MODE_NAMES) and len(CLASSIC) == len(set(CLASSIC))
+
+
+def test_a_method_that_fixes_specialisation_fields_gets_them(monkeypatch):
+    row = Mode("blinn_phong", "Blinn-Phong shading", ("9",), "phong", "fragment", "#9467bd",
+               "Phong shading with the Blinn-Phong specular model",
+               defines=(("specular_model", "blinn"),))
+    monkeypatch.setitem(MODES, row.name, row)
+    spec = specialise(scene(POINT))
+    assert for_mode(spec, "phong") is spec
+    assert for_mode(spec, "blinn_phong") == replace(spec, specular_model="blinn")
+    assert for_mode(spec, "blinn_phong").defines()["SPECULAR_MODEL"] == \
+        SPECULAR_MODEL_TABLE["blinn"].define
+
+
+def test_the_specular_model_is_compiled_in():
+    for name, model in SPECULAR_MODEL_TABLE.items():
+        spec = specialise(scene(POINT, specular_model=name))
+        assert spec.specular_model == name and spec.defines()["SPECULAR_MODEL"] == model.define
+    assert SPECULAR_MODELS == tuple(SPECULAR_MODEL_TABLE)
+    assert len({m.define for m in SPECULAR_MODEL_TABLE.values()}) == len(SPECULAR_MODELS)
 
 
 def test_mode_names_and_keys_are_unique():

@@ -50,17 +50,38 @@ def upload_value(uniform, value: np.ndarray) -> None:
     uniform.write(np.ascontiguousarray(value).tobytes())
 
 
+def wire_values(color=WIRE_COLOR) -> dict[str, np.ndarray]:
+    """The wireframe pass's own uniform (its transforms come from frame_uniforms)."""
+    return {"u_wire_color": np.array(color, np.float32)}
+
+
 def writes_face_ids(fbo: moderngl.Framebuffer) -> bool:
     """Whether `fbo` is an analysis target (colour, face id, 8-bit colour: shaders/outputs.glsl)."""
     return len(fbo.color_attachments or ()) >= 3
 
 
+def active_uniforms(program: moderngl.Program) -> frozenset[str]:
+    """The uniforms the driver kept: declared and used by the program."""
+    return frozenset(name for name in program if isinstance(program[name], moderngl.Uniform))
+
+
+class MissingUniform(RuntimeError):
+    """A program uses a uniform nobody gives it: the GLSL and frame_uniforms disagree (a bug)."""
+
+
 class Renderer:
-    """Owns GPU buffers and programs for one context; draws into any framebuffer."""
+    """Owns GPU buffers and programs for one context; draws into any framebuffer.
+
+    Every active uniform of a program must be written on every draw: a uniform the GLSL uses
+    but frame_uniforms does not produce would silently stay 0, so it raises MissingUniform.
+    (A uniform produced but unused by a program is skipped: the programs are specialised per
+    scene, and the parity test in tests/gpu/test_parity.py holds every produced uniform to
+    being used by some program.)"""
 
     def __init__(self, ctx: moderngl.Context):
         self.ctx = ctx
         self.programs = ProgramCache(ctx)
+        self._active: dict[int, frozenset[str]] = {}  # program glo -> its active uniforms
         self._buffers: dict[int, _MeshBuffers] = {}  # id(layout) -> buffers
         self._layouts: dict[int, Layout] = {}  # keeps ids stable while buffers live
         self._vaos: dict[tuple[int, int], moderngl.VertexArray] = {}
@@ -91,6 +112,7 @@ class Renderer:
         for key in list(self._buffers):
             self._release_mesh(key)
         self.programs.release()
+        self._active.clear()
         self.prepared = None
 
     def _vao(self, program: moderngl.Program, layout_key: int) -> moderngl.VertexArray:
@@ -143,6 +165,7 @@ class Renderer:
         self._write(program, uniforms.values)
         for obj, obj_uniforms in zip(self.prepared.objects, uniforms.objects, strict=True):
             self._write(program, obj_uniforms.values)
+            self._check_written(program, uniforms.values, obj_uniforms.values)
             ctx.front_face = "cw" if obj_uniforms.mirrored else "ccw"
             self._vao(program, id(obj.layout)).render(moderngl.TRIANGLES)
         ctx.front_face = "ccw"
@@ -166,13 +189,14 @@ class Renderer:
         ctx.depth_func = "<="
         program = self.programs.get("wireframe.vert", "wireframe.frag",
                                     {"FACE_IDS": int(writes_face_ids(fbo))})
-        self._write(program, uniforms.values)
-        program["u_wire_color"].value = tuple(float(c) for c in color)
+        frame_values = {**uniforms.values, **wire_values(color)}
+        self._write(program, frame_values)
         ctx.wireframe = True
         ctx.polygon_offset = WIRE_POLYGON_OFFSET
         try:
             for obj, obj_uniforms in zip(self.prepared.objects, uniforms.objects, strict=True):
                 self._write(program, obj_uniforms.values)
+                self._check_written(program, frame_values, obj_uniforms.values)
                 self._vao(program, id(obj.layout)).render(moderngl.TRIANGLES)
         finally:
             ctx.wireframe = False
@@ -190,3 +214,12 @@ class Renderer:
         for name, value in values.items():
             if name in program:
                 upload_value(program[name], value)
+
+    def _check_written(self, program: moderngl.Program, *written: dict) -> None:
+        active = self._active.get(program.glo)
+        if active is None:
+            active = self._active[program.glo] = active_uniforms(program)
+        missing = active.difference(*written)
+        if missing:
+            raise MissingUniform(f"the program uses uniforms nothing wrote: "
+                                 f"{', '.join(sorted(missing))}")

@@ -9,6 +9,7 @@ from app.bench.cases import MATERIAL
 from app.bench.truth import Torus, cast, pixel_rays_view, surface_for
 from app.errors import ShadelabError
 from app.scene import Camera
+from app.shading import SPECULAR_MODELS
 from app.uniforms import frame_uniforms
 from tests.analytic import equation, unit
 from tests.bench.scenes import icosphere, sphere_scene, torus
@@ -20,7 +21,8 @@ CLOSED_FORM_TOLERANCE = 1e-6
 ODD = (65, 65)  # odd: the middle pixel's centre is exactly on the optical axis
 
 
-def _equation_world(P, N, eye, lights, material=MATERIAL, ambient=(0.5, 0.5, 0.5)):
+def _equation_world(P, N, eye, lights, material=MATERIAL, ambient=(0.5, 0.5, 0.5),
+                    model="phong"):
     """tests/analytic's equation with world-space vectors (it is invariant under the rigid
     view transform: only differences and dot products enter)."""
     vectors = [(light.kind, np.asarray(light.position if light.kind == "point"
@@ -28,21 +30,26 @@ def _equation_world(P, N, eye, lights, material=MATERIAL, ambient=(0.5, 0.5, 0.5
                     np.asarray(eye) if light.kind == "point" else 0.0),
                 light.diffuse, light.specular) for light in lights]
     return equation(np.asarray(P, np.float64) - eye, N, ka=material.ka, kd=material.kd,
-                    ks=material.ks, alpha=material.shininess, ambient=ambient, lights=vectors)[0]
+                    ks=material.ks, alpha=material.shininess, ambient=ambient, lights=vectors,
+                    model=model)[0]
 
 
-def test_sphere_centre_pixel_matches_closed_form():
+@pytest.mark.parametrize("model", SPECULAR_MODELS)
+def test_sphere_centre_pixel_matches_closed_form(model):
+    """The truth shades through the reference's Lighting, so it follows the scene's specular
+    model with no code of its own."""
     eye = np.array([0.0, 0.0, 3.0])
     lights = [point((1.5, 2.0, 3.5), diffuse=(0.8, 0.7, 0.6), specular=(1, 1, 1)),
               directional((-0.4, 0.2, 1.0), diffuse=(0.2, 0.2, 0.3), specular=(0.5, 0.5, 0.5))]
-    prepared = sphere_scene(1, ODD, camera=Camera(eye=tuple(eye), fov_y=40.0), lights=lights)
+    prepared = sphere_scene(1, ODD, camera=Camera(eye=tuple(eye), fov_y=40.0), lights=lights,
+                            specular_model=model)
     truth = cast(prepared, frame_uniforms(prepared))
     row, col = ODD[1] // 2, ODD[0] // 2
     assert truth.covered[row, col]
     # The axis ray meets the unit sphere at (0, 0, 1): 2 units in front of the eye, N = +z.
     np.testing.assert_allclose(truth.position_view[row, col], [0.0, 0.0, -2.0], atol=1e-12)
     np.testing.assert_allclose(truth.normal_view[row, col], [0.0, 0.0, 1.0], atol=1e-12)
-    expected = _equation_world([[0.0, 0.0, 1.0]], [[0.0, 0.0, 1.0]], eye, lights)
+    expected = _equation_world([[0.0, 0.0, 1.0]], [[0.0, 0.0, 1.0]], eye, lights, model=model)
     np.testing.assert_allclose(truth.color[row, col], expected, atol=CLOSED_FORM_TOLERANCE)
     assert expected.max() > 0.5  # lit, with both lights contributing: a test that can fail
 

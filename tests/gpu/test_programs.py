@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from app.scene import Camera
-from app.shading import MODE_NAMES
+from app.shading import MODE_NAMES, MODES, SPECULAR_MODELS
 from app.uniforms import frame_uniforms
 from tests.analytic import equation, pixel_rays, ray_barycentrics, unit
 from tests.helpers import SHINY, array_scene, directional, mesh_with_normals, point
@@ -22,14 +22,18 @@ LIGHTS = {
 AMBIENT = (0.3, 0.3, 0.3)
 
 
-def triangle_scene(light):
+def triangle_scene(light, specular_model="phong"):
     mesh = mesh_with_normals(TRIANGLE, [[0, 1, 2]], NORMALS)
     return array_scene([(mesh, SHINY)], lights=[light], camera=CAMERA, size=SIZE,
-                       ambient=AMBIENT)
+                       ambient=AMBIENT, specular_model=specular_model)
 
 
 def expected_image(prepared, light, mode):
-    """The equation in float64 at each mode's evaluation point, for every pixel centre."""
+    """The equation in float64 where the method evaluates it (its stage), for every pixel
+    centre; a method this function does not know is an error, not a Phong image."""
+    if mode not in MODES:
+        raise ValueError(f"no expected image for shading method {mode!r}")
+    stage = MODES[mode].stage
     uniforms = frame_uniforms(prepared)
     view = uniforms.view
     tri_view = (np.c_[TRIANGLE, np.ones(3)] @ view.T)[:, :3]
@@ -41,27 +45,29 @@ def expected_image(prepared, light, mode):
     m = SHINY
     lit = lambda P, N: equation(P, N, ka=m.ka, kd=m.kd, ks=m.ks, alpha=m.shininess,  # noqa: E731
                                 ambient=AMBIENT, lights=[(light.kind, vector, light.diffuse,
-                                                          light.specular)])
+                                                          light.specular)],
+                                model=prepared.scene.render.specular_model)
     P, bary = ray_barycentrics(pixel_rays(SIZE, CAMERA.fov_y), tri_view)
     flat_p = P.reshape(-1, 3)
     bary = bary.reshape(-1, 3)
-    if mode == "flat":
+    if stage == "centroid":
         face_n = unit(np.cross(tri_view[1] - tri_view[0], tri_view[2] - tri_view[0]))
         value = lit(tri_view.mean(axis=0)[None], face_n[None])
         return np.broadcast_to(value, flat_p.shape).reshape(*P.shape)
-    if mode == "gouraud":
+    if stage == "vertex":
         vertex_colors = lit(tri_view, normals_view)
         return (bary @ vertex_colors).reshape(P.shape)
-    if mode == "phong":
+    if stage == "fragment":
         return lit(flat_p, unit(bary @ normals_view)).reshape(P.shape)
-    raise ValueError(f"no expected image for shading method {mode!r}")
+    raise ValueError(f"no expected image for stage {stage!r}")
 
 
+@pytest.mark.parametrize("model", SPECULAR_MODELS)
 @pytest.mark.parametrize("light_kind", sorted(LIGHTS))
 @pytest.mark.parametrize("mode", MODE_NAMES)
-def test_large_triangle_matches_equation(gl_engine, mode, light_kind):
+def test_large_triangle_matches_equation(gl_engine, mode, light_kind, model):
     light = LIGHTS[light_kind]
-    prepared = triangle_scene(light)
+    prepared = triangle_scene(light, model)
     frame = gl_engine.render(prepared, frame_uniforms(prepared), mode)
     assert np.isfinite(frame.color).all() and np.isfinite(frame.depth).all()
     covered = frame.face == 0
@@ -191,6 +197,27 @@ def test_every_program_compiles_and_renders_finite_for_any_light_counts(gl_engin
                     assert (frame.face >= 0).any()
                     compiled += 1
     assert len(gl_engine.renderer.programs) == compiled  # one program per specialisation
+
+
+def test_a_method_row_that_fixes_a_define_renders_as_that_variant(gl_engine, monkeypatch):
+    """A new method "Phong plus one define" is one row of the table: the GPU compiles the
+    define in and the reference follows the same Specialisation, so they agree and equal
+    the Phong method on a scene that asks for the same variant."""
+    from app.reference.render import ReferenceEngine
+    from app.shading import Mode
+
+    row = Mode("blinn_phong", "Blinn-Phong shading", ("9",), "phong", "fragment", "#9467bd",
+               "Phong shading with the Blinn-Phong model", (("specular_model", "blinn"),))
+    monkeypatch.setitem(MODES, row.name, row)
+    light = LIGHTS["point"]
+    as_row = triangle_scene(light)  # the scene says Phong's model; the row fixes Blinn's
+    as_scene = triangle_scene(light, "blinn")
+    for engine in (gl_engine, ReferenceEngine()):
+        by_row = engine.render(as_row, frame_uniforms(as_row), row.name).color
+        by_scene = engine.render(as_scene, frame_uniforms(as_scene), "phong").color
+        np.testing.assert_array_equal(by_row, by_scene)
+        phong = engine.render(as_row, frame_uniforms(as_row), "phong").color
+        assert np.abs(phong - by_row).max() > 0.05  # the define made a difference
 
 
 def test_the_expected_image_refuses_a_method_it_does_not_know():

@@ -90,6 +90,24 @@ def test_alpha_zero_gives_ks_is_exactly_where_both_dots_are_positive(probe, form
         np.testing.assert_array_equal(result[:, 1], [1.0, 0.0, 0.0, 1.0])
 
 
+@pytest.mark.parametrize("form", FORMS)
+def test_blinn_phong_keeps_the_inclusion_rules_and_has_no_term_where_h_is_undefined(probe, form):
+    # docs/model.md#specular-models. Row 0: V = -L exactly (float32 negation is exact), so
+    # L + V = 0 and H is undefined: diffuse only. Row 1: L·N = 0.141 > 0 but N·H < 0 (the eye
+    # below the surface): no specular. Row 2: V = L = N: N·H = 1, the full ks·i_s. Row 3:
+    # the same geometry as Phong's R·V = 0.6 case of the grazing test (L·N = 0): nothing.
+    spec = Specialisation(specular_form=form, specular_model="blinn")
+    n = np.tile(UP_Z, (4, 1))
+    lights = np.array([[0.0, 0.6, 0.8], [0.99, 0.0, 0.141], UP_Z, [1.0, 0.0, 0.0]], np.float32)
+    v = np.array([[0.0, -0.6, -0.8], [-0.99, 0.0, -0.3], UP_Z, [-0.6, 0.0, 0.8]], np.float32)
+    for alpha in ALPHAS:
+        gl, ref = probe_both(probe, "light_term", n, lights, v, alpha=alpha, spec=spec)
+        for result in (gl, ref):
+            np.testing.assert_allclose(result[:, 0], [0.8, 0.141, 1.0, 0.0], rtol=1e-6)
+            np.testing.assert_array_equal(result[[0, 1, 3], 1], [0.0, 0.0, 0.0])
+            assert result[2, 1] == pytest.approx(1.0, rel=1e-6)
+
+
 def test_eye_on_the_surface_gives_no_specular_but_keeps_diffuse_and_ambient(probe):
     # Case 16: P = 0 (the eye on the surface): V is undefined, so no specular; diffuse and
     # ambient do not need V. A point 1e-3 in front is lit fully (control).

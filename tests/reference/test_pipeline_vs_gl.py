@@ -51,10 +51,12 @@ from tests.reference.raster_helpers import within_one_pixel_of_boundary
 
 pytestmark = pytest.mark.gl
 
-BUNDLED = sorted((REPO / "assets" / "scenes").glob("*.toml"))
+SCENES = REPO / "assets" / "scenes"
+# Every bundled scene, the feature scenes (one per material and light parameter) included.
+BUNDLED = sorted(SCENES.rglob("*.toml"))
 MESHES = ("bunny.ply", "spot_triangulated.obj", "fandisk.obj", "suzanne.obj", "teapot.obj",
           "Duck.glb")
-SCENE_WIDTH = 256  # bundled scenes keep their aspect ratio at this width
+SCENE_WIDTH = 256  # bundled scenes keep their aspect ratio at this width (or their own)
 MESH_SIZE = (256, 256)
 RANDOM_SIZE = (192, 144)
 EQUAL8_SUITE_SHARE = 0.9999
@@ -163,7 +165,8 @@ def check_pipeline(gl_engine, prepared, mode, size, *, clipped=False, min_covere
 
 def _scene_size(scene):
     width, height = scene.render.size
-    return SCENE_WIDTH, round(SCENE_WIDTH * height / width)
+    scaled = min(SCENE_WIDTH, width)
+    return scaled, round(scaled * height / width)
 
 
 _SUITE: dict[tuple[str, str], object] = {}  # (case, mode) -> Agreement, for the 8-bit share
@@ -172,7 +175,7 @@ _SUITE: dict[tuple[str, str], object] = {}  # (case, mode) -> Agreement, for the
 def _suite_case(gl_engine, case: str, mode: str):
     if (case, mode) not in _SUITE:
         if case.endswith(".toml"):
-            scene = api.load(REPO / "assets" / "scenes" / case)
+            scene = api.load(SCENES / case)
             size = _scene_size(scene)
         else:
             if not SHARED_MESHES.is_dir():
@@ -183,7 +186,7 @@ def _suite_case(gl_engine, case: str, mode: str):
 
 
 @pytest.mark.parametrize("mode", MODE_NAMES)
-@pytest.mark.parametrize("scene", [p.name for p in BUNDLED])
+@pytest.mark.parametrize("scene", [str(p.relative_to(SCENES)) for p in BUNDLED])
 def test_bundled_scene_matches(egl_ctx, gl_engine, scene, mode):
     _suite_case(gl_engine, scene, mode)
 
@@ -197,7 +200,7 @@ def test_shared_mesh_matches(egl_ctx, gl_engine, shared_meshes, mesh, mode):
 
 
 def test_eight_bit_share_over_the_suite(egl_ctx, gl_engine):
-    cases = [p.name for p in BUNDLED]
+    cases = [str(p.relative_to(SCENES)) for p in BUNDLED]
     if SHARED_MESHES.is_dir():
         cases += [m for m in MESHES if (SHARED_MESHES / m).is_file()]
     stats = [_suite_case(gl_engine, case, mode) for case in cases for mode in MODE_NAMES]

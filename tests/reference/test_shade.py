@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 
 from app.reference.shade import UNDEFINED_LENGTH2, Lighting, normalize_or, specular_power
-from app.shading import SPECULAR_FORMS, Specialisation
+from app.shading import SPECULAR_FORMS, SPECULAR_MODELS, Specialisation
 from tests.analytic import equation, unit
 
 MATERIAL = {"u_ka": np.array([0.1, 0.2, 0.3]), "u_kd": np.array([0.6, 0.5, 0.4]),
             "u_ks": np.array([0.5, 0.5, 0.5]), "u_shininess": 24.0}
 
 
-def lighting(points, dirs, form="stable", **spec):
+def lighting(points, dirs, form="stable", model="phong", **spec):
     frame = {"u_ambient": np.array([0.5, 0.5, 0.5])}
     if points:
         frame.update(u_point_position_view=np.array([p for p, _, _ in points]),
@@ -26,24 +26,45 @@ def lighting(points, dirs, form="stable", **spec):
                      u_dir_specular=np.array([s for _, _, s in dirs]))
     return Lighting(frame, MATERIAL, Specialisation(point_lights=len(points),
                                                     dir_lights=len(dirs), specular_form=form,
-                                                    **spec))
+                                                    specular_model=model, **spec))
 
 
 POINTS = [((1.0, 2.0, 1.0), (0.9, 0.8, 0.7), (1.0, 1.0, 1.0))]
 DIRS = [((-0.3, 0.5, 1.0), (0.2, 0.3, 0.4), (0.5, 0.5, 0.0))]
 
 
+@pytest.mark.parametrize("model", SPECULAR_MODELS)
 @pytest.mark.parametrize("form", SPECULAR_FORMS)
-def test_shade_is_the_model_on_random_points_and_normals(form):
+def test_shade_is_the_model_on_random_points_and_normals(form, model):
     rng = np.random.default_rng(3)
     P = rng.uniform(-1, 1, (500, 3)) + [0.0, 0.0, -4.0]
     N = unit(rng.normal(size=(500, 3)))
     lights = [("point", p, d, s) for p, d, s in POINTS] + [("directional", v, d, s)
                                                            for v, d, s in DIRS]
     expected = equation(P, N, ka=MATERIAL["u_ka"], kd=MATERIAL["u_kd"], ks=MATERIAL["u_ks"],
-                        alpha=MATERIAL["u_shininess"], ambient=(0.5, 0.5, 0.5), lights=lights)
-    np.testing.assert_allclose(lighting(POINTS, DIRS, form).shade(P, N), expected,
+                        alpha=MATERIAL["u_shininess"], ambient=(0.5, 0.5, 0.5), lights=lights,
+                        model=model)
+    np.testing.assert_allclose(lighting(POINTS, DIRS, form, model).shade(P, N), expected,
                                rtol=1e-12, atol=1e-13)
+
+
+def test_the_models_differ_and_blinn_is_the_wider_lobe():
+    """Same exponent: N·H is nearer 1 than R·V off the peak, so Blinn-Phong is brighter."""
+    N, L = np.array([[0.0, 0.0, 1.0]]), np.array([[0.0, 0.6, 0.8]])
+    V = np.array([[0.0, -0.5, np.sqrt(0.75)]])  # 6.9° off the mirror direction
+    phong = lighting([], []).specular_term(N, L, V)
+    blinn = lighting([], [], model="blinn").specular_term(N, L, V)
+    assert 0 < phong[0] < blinn[0] < 1
+
+
+@pytest.mark.parametrize("form", SPECULAR_FORMS)
+def test_blinn_gives_no_specular_where_the_halfway_vector_is_undefined(form):
+    """L = -V (light straight behind the point as the eye sees it): H = normalize(0)."""
+    N = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    L = np.array([[0.0, 0.6, 0.8], [0.0, 0.6, 0.8]])
+    V = np.array([[0.0, -0.6, -0.8], [0.0, 0.6, 0.8]])  # exactly -L, and L itself
+    term = lighting([], [], form, "blinn").specular_term(N, L, V)
+    assert term[0] == 0 and term[1] == pytest.approx(1.0)
 
 
 def test_compiled_out_terms_are_left_out():

@@ -17,19 +17,19 @@ from app.viewer.keymap import (
 )
 from app.viewer.state import ViewerState
 
-# The issue's list, as (what is pressed, action): characters as typed, other keys by name.
-ISSUE_KEYS = [
+# The README's key table, as (what is pressed, action): characters as typed, other keys by name.
+README_KEYS = [
     ("1", "mode:flat"), ("f", "mode:flat"), ("2", "mode:gouraud"), ("g", "mode:gouraud"),
     ("3", "mode:phong"), ("p", "mode:phong"), ("TAB", "mode:next"), ("c", "compare"),
     ("w", "wireframe"), ("n", "normals"), ("t", "term_view"), ("b", "two_sided"),
     ("l", "light_orbit"), ("SPACE", "pause"), ("+", "shininess_up"), ("-", "shininess_down"),
     ("[", "crease_down"), ("]", "crease_up"), ("s", "screenshot"), ("ESCAPE", "quit"),
-    ("h", "help"), ("F1", "panel"), ("r", "reset_camera"),
+    ("h", "help"), ("F1", "panel"), ("r", "reset_camera"), ("m", "specular_model"),
 ]
 
 
-@pytest.mark.parametrize(("pressed", "action"), ISSUE_KEYS)
-def test_issue_keys_are_bound(pressed, action):
+@pytest.mark.parametrize(("pressed", "action"), README_KEYS)
+def test_the_documented_keys_are_bound(pressed, action):
     found = action_for_char(pressed) if len(pressed) == 1 else action_for_key(pressed)
     assert found == action
 

@@ -10,7 +10,7 @@ import pytest
 from app.limits import MAX_SHININESS
 from app.prepared import MeshCache, prepare_scene
 from app.scene import Camera, Light, Material, Scene, SceneObject
-from app.shading import MODE_NAMES, TERM_VIEWS
+from app.shading import MODE_NAMES, SPECULAR_MODELS, TERM_VIEWS
 from app.viewer.state import LIGHT_ORBIT_DEGREES_PER_SECOND, Effect, ViewerState, prune, restage
 
 CUBE = "builtin:cube"
@@ -83,6 +83,17 @@ def test_the_panel_sets_toggles_and_term_views_through_methods(action, attribute
         s.set_toggle("two_sided", True)  # a scene edit, not a display toggle
     with pytest.raises(ValueError):
         s.set_term_view("sepia")
+
+
+def test_the_specular_model_key_cycles_through_the_models_and_restages():
+    s = state()
+    seen = [s.scene.render.specular_model]
+    for _ in SPECULAR_MODELS:
+        assert s.apply("specular_model") is Effect.SCENE
+        seen.append(s.scene.render.specular_model)
+    assert seen == [*SPECULAR_MODELS, SPECULAR_MODELS[0]]
+    with pytest.raises(ValueError):
+        s.set_specular_model("cook")
 
 
 def test_term_view_cycles_through_every_view():
