@@ -8,7 +8,7 @@ from app.errors import ShadelabError
 from app.frame import Frame, assert_finite
 from app.loading import load
 from app.prepared import MeshCache, PreparedScene, prepare_scene
-from app.shading import MODE_NAMES, for_mode
+from app.shading import MODES, for_mode
 from app.uniforms import frame_uniforms
 
 
@@ -18,8 +18,8 @@ def render_frame(prepared: PreparedScene, mode: str | None = None, size=None, *,
     """One mode (None: the scene's own) of a prepared scene. analysis=False (GL only)
     renders just the 8-bit image, the cheaper path PNG output uses."""
     mode = mode or prepared.scene.render.mode
-    if mode not in MODE_NAMES:
-        raise ShadelabError(f"unknown mode {mode!r}; use one of {', '.join(MODE_NAMES)}")
+    if mode not in MODES:
+        raise ShadelabError(f"unknown mode {mode!r}; use one of {', '.join(MODES)}")
     uniforms = frame_uniforms(prepared, camera, size)
     eng = engine(engine_name)
     if engine_name == "gl":

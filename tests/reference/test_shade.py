@@ -62,9 +62,9 @@ def test_blinn_gives_no_specular_where_the_halfway_vector_is_undefined(form):
     """L = -V (light straight behind the point as the eye sees it): H = normalize(0)."""
     N = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
     L = np.array([[0.0, 0.6, 0.8], [0.0, 0.6, 0.8]])
-    V = np.array([[0.0, -0.6, -0.8], [0.0, 0.6, 0.8]])  # exactly -L, and L itself
+    V = np.array([[0.0, -0.6, -0.8], [0.0, 0.6, 0.8]])  # exactly -L, and L itself (H = L)
     term = lighting([], [], form, "blinn").specular_term(N, L, V)
-    assert term[0] == 0 and term[1] == pytest.approx(1.0)
+    assert term[0] == 0 and term[1] == pytest.approx(0.8 ** MATERIAL["u_shininess"])
 
 
 def test_compiled_out_terms_are_left_out():
