@@ -39,8 +39,8 @@ BINDINGS: tuple[Binding, ...] = (
     Binding(("n",), "normals", "normals as colour (view space, 0.5·N + 0.5)"),
     Binding(("t",), "term_view", "term view: full, ambient, diffuse, specular only"),
     Binding(("b",), "two_sided", "two-sided lighting (back faces lit with -N)"),
-    Binding(("m",), "specular_model", "next specular model: "
-            + ", ".join(f"{m.label} {m.summary}" for m in SPECULAR_MODEL_TABLE.values())),
+    Binding(("m",), "specular_model", "specular model: "
+            + " / ".join(m.label for m in SPECULAR_MODEL_TABLE.values())),
     Binding(("l",), "light_orbit", "orbit the lights about the scene"),
     Binding(("SPACE",), "pause", "pause or resume the animation"),
     Binding(("+", "="), "shininess_up", "shininess ×1.25"),

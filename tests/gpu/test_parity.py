@@ -24,6 +24,7 @@ import moderngl
 import numpy as np
 import pytest
 
+from app.gpu.offscreen import OffscreenTarget
 from app.gpu.renderer import MissingUniform, Renderer, active_uniforms, wire_values
 from app.gpu.shaders import ProgramCache
 from app.layout import ATTRIBUTES
@@ -194,10 +195,10 @@ def test_a_program_using_a_uniform_nothing_writes_is_refused(egl_ctx, tmp_path):
     renderer = Renderer(egl_ctx)
     renderer.programs = ProgramCache(egl_ctx, tmp_path)
     renderer.set_scene(scene)
-    target = egl_ctx.simple_framebuffer((8, 8))
+    target = OffscreenTarget(egl_ctx, (8, 8))  # released parked: no dangling binding
     try:
         with pytest.raises(MissingUniform, match="u_emissive"):
-            renderer.draw(target, frame_uniforms(scene, size=(8, 8)), "phong")
+            renderer.draw(target.fbo, frame_uniforms(scene, size=(8, 8)), "phong")
     finally:
         renderer.release()
         target.release()
