@@ -65,7 +65,7 @@ def test_numpy_npz_has_the_same_arrays_as_gl(tmp_path):
     gl_npz = np.load(_render(tmp_path, "gl", "out.npz", "--mode", "all"))
     numpy_npz = np.load(_render(tmp_path, "numpy", "out.npz", "--mode", "all"))
     assert set(numpy_npz.files) == set(gl_npz.files) == {"color", "depth", "face", "modes",
-                                                         "metadata"}
+                                                         "specular_models", "metadata"}
     for name in ("color", "depth", "face"):
         assert numpy_npz[name].shape == gl_npz[name].shape, name
         assert numpy_npz[name].dtype == gl_npz[name].dtype, name
