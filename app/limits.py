@@ -14,3 +14,7 @@ MAX_LIGHTS = 8  # per kind; also the general (benchmark baseline) program's arra
 MAX_MESH_FACES = 20_000_000  # triangles in one mesh (after instancing and triangulating)
 MAX_MESH_VERTICES = 3 * MAX_MESH_FACES  # as many as a triangle soup of that size has
 MAX_MESH_COORD = 1e18  # |coordinate| in a mesh file: float32 squared lengths stay finite
+MAX_MESH_PARTS = 100_000  # parts of one file (glTF primitives x node instances; 3MF instances)
+MAX_COMPONENT_DEPTH = 100  # 3MF component nesting: trimesh's graph grows super-linearly in it
+MAX_UNBACKED_ELEMENTS = 1 << 20  # glTF accessor without a bufferView: no bytes bound its count
+MAX_COMPRESSION_RATIO = 100  # OpenCTM MG1/MG2 data: declared bytes per byte in the file
