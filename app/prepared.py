@@ -35,7 +35,8 @@ class PreparedObject:
 
 @dataclass
 class MeshCache:
-    """Loaded and prepared meshes, reused across scenes (the viewer re-prepares live).
+    """Loaded meshes and their normals and layouts, reused across scenes (the viewer edits them
+    live).
 
     With a `limit`, each table keeps at most that many entries, least recently used out
     first, so a long-lived process rendering many meshes does not grow without bound."""

@@ -2,8 +2,8 @@
 model and form.
 
 Every edit goes through the ViewerState's edit methods and the core's handle(), exactly like
-a key press. Edits that re-prepare a mesh (crease angle, normal weighting) are applied when
-the widget is released, not on every frame of a drag.
+a key press. Edits that redo a mesh's normals and layout (crease angle, normal weighting) are
+applied when the widget is released, not on every frame of a drag.
 """
 
 from __future__ import annotations
@@ -150,7 +150,7 @@ class Panel:
             self.crease_angle = obj.crease_angle
         _, self.crease_angle = imgui.slider_float("crease angle", self.crease_angle,
                                                   0.0, 180.0, "%.0f°")
-        if imgui.is_item_deactivated_after_edit():  # re-prepare once, on release
+        if imgui.is_item_deactivated_after_edit():  # redo the normals once, on release
             core.handle(state.set_crease_angle(self.crease_angle, index))
         if not imgui.is_item_active():
             self.crease_angle = None  # follows [, ] and the object choice

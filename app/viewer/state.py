@@ -1,9 +1,9 @@
 """The viewer's state machine: what is shown and the edited scene; no GL, no window.
 
 Every action returns an Effect saying what the front end must redo: SCENE (the Scene changed:
-restage it, cheap), MESH (a mesh must be re-prepared: crease angle, normal weighting), or a
-one-off request (reset the camera, reload, screenshot, quit). Drawing happens every frame
-anyway, so pure display toggles return Effect.NONE.
+restage it, cheap), MESH (a mesh's normals and layout must be redone: crease angle, normal
+weighting), or a one-off request (reset the camera, reload, screenshot, quit). Drawing happens
+every frame anyway, so pure display toggles return Effect.NONE.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ LIGHT_ORBIT_DEGREES_PER_SECOND = 45.0
 class Effect(enum.Flag):
     NONE = 0
     SCENE = enum.auto()  # lights, materials or options changed: restage the prepared scene
-    MESH = enum.auto()  # a mesh must be re-prepared (the layout vertex count may change)
+    MESH = enum.auto()  # normals and layout redone (the layout vertex count may change)
     RESET_CAMERA = enum.auto()
     RELOAD = enum.auto()
     SCREENSHOT = enum.auto()
@@ -143,7 +143,7 @@ class ViewerState:
 
     def set_crease_angle(self, degrees: float, index: int | None = None) -> Effect:
         """Object `index`'s crease angle (None: every object's), clamped to [0, 180]; the
-        meshes are re-prepared."""
+        normals and layouts are redone."""
         angle = float(min(180.0, max(0.0, degrees)))
         self._edit_objects(index, lambda obj: replace(obj, crease_angle=angle))
         return Effect.SCENE | Effect.MESH
