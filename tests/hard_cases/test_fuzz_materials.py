@@ -20,10 +20,10 @@ from hypothesis import event, given
 from hypothesis import strategies as st
 
 from app.errors import ShadelabError
+from app.limits import MAX_INTENSITY, MAX_SHININESS
 from app.meshes import load_mesh
 from app.meshes.files import read_mesh_file
 from app.meshes.parts import LIGHTING_KINDS
-from app.limits import MAX_INTENSITY, MAX_SHININESS
 from tests.hard_cases.fuzz import (
     check,
     hypothesis_settings,

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import math
 
+from app.limits import MAX_INTENSITY, MAX_SHININESS
 from app.meshes.parts import FileMaterial
 from app.meshes.readers.text import decode_name
-from app.limits import MAX_INTENSITY, MAX_SHININESS
 from app.scene import Material
 
 DEFAULTS = Material()
