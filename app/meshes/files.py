@@ -1,32 +1,30 @@
-"""Mesh files to raw arrays: every format trimesh reads, and shadelab's own readers.
+"""Mesh files to raw arrays: shadelab's own readers (OBJ with MTL, OFF, PLY, STL in
+app/meshes/readers/, glTF in app/meshes/gltf/) and every other format trimesh reads, through
+trimesh, which is imported only for those (docs/mesh-readers.md).
 
-Each format gets the checks it needs before its parser runs (declared sizes, Draco, OBJ
-polygons), trimesh's logging is captured (useful messages become warnings, none reach the
-terminal), and anything a parser raises on bad bytes becomes one ShadelabError naming the file.
+Each format gets the checks it needs before its parser runs (declared sizes, Draco), trimesh's
+logging is captured (useful messages become warnings, none reach the terminal), and anything a
+parser raises on bad bytes becomes one ShadelabError naming the file.
 """
 
 from __future__ import annotations
 
 import importlib.util
-import io
-from contextlib import contextmanager
 from pathlib import Path
-
-import numpy as np
-import trimesh
 
 from app.errors import ShadelabError
 from app.meshes.bezier_patches import PatchError, read_patches
 from app.meshes.ctm import CtmError
 from app.meshes.formats import DRACO, refuse_draco, refuse_unreadable
 from app.meshes.gltf import DracoNeeded, GltfError, GltfUnsupported, read_gltf
-from app.meshes.limits import SizeError, check_ply, stl_is_binary
-from app.meshes.obj_text import ObjTextError, fixed_obj_text
-from app.meshes.off_reader import OffError, read_off
 from app.meshes.parser_errors import described
 from app.meshes.parts import RawMesh, single_part
-from app.meshes.polygons import PolygonError, triangulate_faces
-from app.meshes.scenes import read_scene, scene_mesh
+from app.meshes.polygons import PolygonError
+from app.meshes.readers.errors import FormatError
+from app.meshes.readers.obj import read_obj
+from app.meshes.readers.off import read_off
+from app.meshes.readers.ply import read_ply
+from app.meshes.readers.stl import read_stl
 from app.meshes.trimesh_log import captured_log, useful
 
 
@@ -38,7 +36,7 @@ def read_mesh_file(spec: str) -> RawMesh:
     reader = _READERS.get(kind)
     if reader is None:
         refuse_unreadable(kind, spec, _READERS)
-        reader = read_scene
+        reader = _read_scene
     with captured_log() as messages:
         try:
             raw = reader(data, path, kind)
@@ -48,8 +46,7 @@ def read_mesh_file(spec: str) -> RawMesh:
             raise ShadelabError(str(exc), spec) from None
         except MemoryError:
             raise ShadelabError("is too large to load (out of memory)", spec) from None
-        except (SizeError, OffError, ObjTextError, PolygonError, PatchError, GltfError,
-                CtmError) as exc:
+        except (FormatError, PolygonError, PatchError, GltfError, CtmError) as exc:
             raise ShadelabError(f"not a readable {kind.upper()} file: {exc}", spec) from None
         except FileNotFoundError as exc:  # a glTF/OBJ names a buffer or file beside it
             raise ShadelabError(f"refers to a file that is not there: {exc.filename or exc}",
@@ -82,39 +79,19 @@ def _file_bytes(path: Path, spec: str) -> bytes:
 # --- formats ---------------------------------------------------------------------------------
 
 def _read_obj(data: bytes, path: Path, kind: str) -> RawMesh:
-    text = fixed_obj_text(data)
-    scene = trimesh.load_scene(io.StringIO(text), file_type="obj", process=False,
-                               skip_materials=True)
-    return scene_mesh(scene, str(path))
+    return read_obj(data, path, str(path))
 
 
 def _read_stl(data: bytes, path: Path, kind: str) -> RawMesh:
-    stl_is_binary(data)  # refuses a binary STL whose facet count does not fit the file
-    scene = trimesh.load_scene(io.BytesIO(data), file_type="stl", process=False)
-    return scene_mesh(scene, str(path))
+    return read_stl(data, str(path))
 
 
 def _read_off(data: bytes, path: Path, kind: str) -> RawMesh:
-    positions, faces, normals = read_off(data)
-    if len(faces) == 0:
-        raise ShadelabError(f"has no faces (a point cloud of {len(positions)} points)", str(path))
-    return single_part(positions, faces, normals)
+    return read_off(data, str(path))
 
 
 def _read_ply(data: bytes, path: Path, kind: str) -> RawMesh:
-    check_ply(data)
-    with _recorded_ply_polygons() as recorded:
-        loaded = trimesh.exchange.ply.load_ply(io.BytesIO(data), fix_texture=False,
-                                               skip_materials=True)
-    positions = np.asarray(loaded.get("vertices", np.zeros((0, 3))), dtype=np.float64)
-    faces = loaded.get("faces")
-    if faces is None or len(faces) == 0:
-        raise ShadelabError(f"has no faces (a point cloud of {len(positions)} points)", str(path))
-    if recorded:  # mixed polygon sizes, which trimesh fanned: triangulate them properly
-        faces = triangulate_faces(positions, recorded[-1])
-    elif np.ndim(faces) == 2 and np.shape(faces)[1] != 3:
-        faces = triangulate_faces(positions, np.asarray(faces))
-    return single_part(positions, np.asarray(faces), loaded.get("vertex_normals"))
+    return read_ply(data, str(path))
 
 
 def _read_patches(data: bytes, path: Path, kind: str) -> RawMesh:
@@ -128,32 +105,16 @@ def _read_gltf(data: bytes, path: Path, kind: str) -> RawMesh:
     except DracoNeeded:  # decoded by trimesh, with DracoPy
         if importlib.util.find_spec("DracoPy") is None:
             refuse_draco(str(path))
-        return read_scene(data, path, kind)
+        return _read_scene(data, path, kind)
+
+
+def _read_scene(data: bytes, path: Path, kind: str) -> RawMesh:
+    """The formats shadelab does not read itself: trimesh (with scipy, ~0.5 s to import) is
+    imported only here."""
+    from app.meshes.scenes import read_scene
+
+    return read_scene(data, path, kind)
 
 
 _READERS = {"obj": _read_obj, "stl": _read_stl, "off": _read_off, "ply": _read_ply,
             "glb": _read_gltf, "gltf": _read_gltf, "patches": _read_patches}
-
-
-# --- helpers ---------------------------------------------------------------------------------
-
-@contextmanager
-def _recorded_ply_polygons():
-    """Record the polygons trimesh's PLY reader fans (mixed sizes), to triangulate them again.
-
-    trimesh.exchange.ply triangulates them with geometry.triangulate_quads (a fan); the
-    recorder passes them through unchanged and keeps a copy.
-    """
-    module = trimesh.exchange.ply
-    original = module.triangulate_quads
-    recorded = []
-
-    def recording(polygons, *args, **kwargs):
-        recorded.append(polygons)
-        return original(polygons, *args, **kwargs)
-
-    module.triangulate_quads = recording
-    try:
-        yield recorded
-    finally:
-        module.triangulate_quads = original
