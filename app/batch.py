@@ -5,7 +5,8 @@ renders input after input through the same code as a single ``render -o`` (rende
 write_frames), so every image is byte for byte the one a single render writes.
 
 Output names (docs/batch.md#names): DIR/<name>.<mode>.png, where <name> is the file's stem
-(a builtin's spec made file-safe) and <mode> the mode rendered ("all" for the triptych).
+(a builtin's spec made file-safe) and <mode> the mode rendered ("all" for an image of
+several panels: --mode all, --specular-model all).
 Inputs whose names collide are told apart by adding what differs, in order: the file
 extension, then parent folders (a/mesh.ply and b/mesh.ply -> a_mesh, b_mesh). An input given
 twice (the same file) is rendered once.
@@ -50,6 +51,7 @@ class Settings:
     size: tuple[int, int] | None
     engine: str
     samples: int
+    specular_model: str | None  # None: each scene's own; "all": every model, side by side
 
 
 def usable_cores() -> int:
@@ -150,14 +152,13 @@ def check_out_dir(path: str) -> Path:
 def render_job(job: Job, settings: Settings) -> str | None:
     """Render one input into settings.out_dir; None, or the error line's text."""
     from app.outputs import write_frames
-    from app.rendering import render_modes
-    from app.shading import MODE_NAMES
+    from app.rendering import render_modes, requested_panels
 
     try:
-        modes = list(MODE_NAMES) if settings.mode == "all" else [settings.mode]
+        modes, models = requested_panels(settings.mode, settings.specular_model)
         prepared, frames = render_modes(job.source, modes, settings.size, settings.engine,
-                                        settings.samples, analysis=False)
-        label = "all" if settings.mode == "all" else frames[0].mode
+                                        settings.samples, False, models)
+        label = frames[0].mode if len(frames) == 1 else "all"
         write_frames(settings.out_dir / f"{job.name}.{label}.png", prepared, frames,
                      settings.engine)
         return None
@@ -230,7 +231,7 @@ def _run_parallel(jobs, settings, workers: int, report) -> None:
 def batch_main(args) -> int:
     """Render every input of args.paths into args.out_dir; see the module docstring."""
     settings = Settings(check_out_dir(args.out_dir), args.mode, args.size, args.engine,
-                        args.samples)
+                        args.samples, args.specular_model)
     if args.paths:
         inputs, pattern_errors = expand_inputs(list(args.paths))
     else:  # no input at all: the bundled default scene, as `render -o` does

@@ -6,9 +6,8 @@ import sys
 
 from app.errors import ShadelabError
 from app.io import check_output_path
-from app.outputs import write_frames
-from app.rendering import render_modes
-from app.shading import MODE_NAMES
+from app.outputs import panel_names, write_frames
+from app.rendering import render_modes, requested_panels
 
 
 def check_render_arguments(args) -> None:
@@ -35,14 +34,14 @@ def render_main(args) -> int:
 
         return batch_main(args)
     out = check_output_path(args.output)
-    modes = list(MODE_NAMES) if args.mode == "all" else [args.mode]
+    modes, models = requested_panels(args.mode, args.specular_model)
     # A PNG needs only GL's 8-bit image: the lean target skips the float, id and depth reads.
     analysis = out.suffix.lower() != ".png"
     path = args.paths[0] if args.paths else None
     prepared, frames = render_modes(path, modes, args.size, args.engine, args.samples,
-                                    analysis)
+                                    analysis, models)
     write_frames(out, prepared, frames, args.engine)
     w, h = frames[0].size
-    print(f"shadelab: wrote {out} ({w}x{h}, {', '.join(f.mode for f in frames)}, "
+    print(f"shadelab: wrote {out} ({w}x{h}, {'; '.join(panel_names(frames))}, "
           f"{args.engine})", file=sys.stderr)
     return 0

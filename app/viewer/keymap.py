@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from app.shading import MODES
+from app.shading import MODES, SPECULAR_MODEL_TABLE
 
 
 @dataclass(frozen=True)
@@ -39,12 +39,14 @@ BINDINGS: tuple[Binding, ...] = (
     Binding(("n",), "normals", "normals as colour (view space, 0.5·N + 0.5)"),
     Binding(("t",), "term_view", "term view: full, ambient, diffuse, specular only"),
     Binding(("b",), "two_sided", "two-sided lighting (back faces lit with -N)"),
+    Binding(("m",), "specular_model", "specular model: "
+            + " / ".join(m.label for m in SPECULAR_MODEL_TABLE.values())),
     Binding(("l",), "light_orbit", "orbit the lights about the scene"),
     Binding(("SPACE",), "pause", "pause or resume the animation"),
     Binding(("+", "="), "shininess_up", "shininess ×1.25"),
     Binding(("-", "_"), "shininess_down", "shininess ÷1.25"),
-    Binding(("]",), "crease_up", "crease angle +5° (mesh re-prepared)"),
-    Binding(("[",), "crease_down", "crease angle -5° (mesh re-prepared)"),
+    Binding(("]",), "crease_up", "crease angle +5° (normals and layout redone)"),
+    Binding(("[",), "crease_down", "crease angle -5° (normals and layout redone)"),
     Binding(("r",), "reset_camera", "reset the camera to the scene's"),
     Binding(("F5",), "reload", "reload the scene and meshes from disk"),
     Binding(("s",), "screenshot", "screenshot of the 3D view to the screenshot folder"),
