@@ -63,7 +63,9 @@ def factors() -> dict[str, tuple]:
         else:
             pytest.fail(f"Specialisation.{field.name} ({field.type}): say in CHOICES which "
                         "values the parity variants give it")
-    return {**table, "general": (False, True), "face_ids": (False, True)}
+    # face_slot: whether the buffers drawn carry the face slot (docs/buffers.md)
+    return {**table, "general": (False, True), "face_ids": (False, True),
+            "face_slot": (False, True)}
 
 
 def pairs_of(row: dict) -> set:
@@ -99,9 +101,10 @@ def variants(table: dict[str, tuple]) -> list[dict]:
 
 def program(renderer: Renderer, row: dict):
     spec = Specialisation(**{k: v for k, v in row.items()
-                             if k not in ("mode", "general", "face_ids")})
+                             if k not in ("mode", "general", "face_ids", "face_slot")})
     return renderer.program_for(row["mode"], SimpleNamespace(specialisation=spec),
-                                general=row["general"], face_ids=row["face_ids"])
+                                general=row["general"], face_ids=row["face_ids"],
+                                face_slot=row["face_slot"])
 
 
 def produced_uniforms() -> set[str]:
@@ -178,7 +181,7 @@ def test_the_parity_check_sees_an_unused_uniform_and_an_unproduced_one(active):
 def test_every_vertex_attribute_is_read_by_some_program(active):
     _, attributes, _ = active
     used = set().union(*attributes.values())
-    assert used == {name for name, _ in ATTRIBUTES}
+    assert used == {name for name, _, _ in ATTRIBUTES}
 
 
 def test_a_program_using_a_uniform_nothing_writes_is_refused(egl_ctx, tmp_path):
