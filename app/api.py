@@ -14,6 +14,7 @@ repeated calls are cheap; the core modules keep no state.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from app.errors import ShadelabError
@@ -40,8 +41,8 @@ def load(path: str | Path | None = None, cache: MeshCache | None = None) -> Scen
     if Path(text).suffix.lower() in SCENE_SUFFIXES:
         return load_scene(text)
     spec = resolve_mesh_spec(text, Path.cwd())
-    if not spec.startswith("builtin:"):
-        spec = str(Path(spec).resolve())
+    if not spec.startswith("builtin:"):  # absolute, links kept: messages name what was typed
+        spec = os.path.abspath(spec)
     mesh, _ = (cache or _MESHES).prepare(spec, "file", 30.0)
     radius = float((mesh.positions ** 2).sum(axis=1).max() ** 0.5)
     return fitted_scene(spec, mesh.center, radius, source=text)

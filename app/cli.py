@@ -7,14 +7,20 @@ Only argparse and the error type are imported here, so ``shadelab info`` and
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
+import signal
 import sys
+import threading
 
 from app.errors import ShadelabError
+from app.inputs import DEFAULT_MAX_INPUT_MB, MAX_INPUT_ENV, input_limit_override, parse_megabytes
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE  # 141, what a shell reports for a tool SIGPIPE ended
+EXIT_TERMINATED = 128 + signal.SIGTERM
 
 MODE_CHOICES = ("flat", "gouraud", "phong")
 
@@ -51,9 +57,22 @@ def parse_samples(text: str) -> int:
     return n
 
 
-def _path_arg(p):
-    p.add_argument("path", nargs="?", default=None,
-                   help="scene .toml, mesh file or builtin:NAME (default: the bundled scene)")
+def parse_input_mb(text: str) -> float:
+    try:
+        return parse_megabytes(text, None)
+    except ShadelabError as exc:
+        raise argparse.ArgumentTypeError(exc.detail) from None
+
+
+def _path_arg(p, required: bool = False):
+    if required:
+        p.add_argument("path", help="mesh file, builtin:NAME or scene .toml")
+    else:
+        p.add_argument("path", nargs="?", default=None,
+                       help="scene .toml, mesh file or builtin:NAME (default: the bundled scene)")
+    p.add_argument("--max-input-mb", type=parse_input_mb, default=None, metavar="MB",
+                   help=f"refuse input files larger than this (default {DEFAULT_MAX_INPUT_MB}, "
+                        f"or {MAX_INPUT_ENV})")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -105,32 +124,94 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler="app.bench:bench_main")
 
     p = sub.add_parser("info", help="mesh statistics and layout efficiency")
-    p.add_argument("path", help="mesh file, builtin:NAME or scene .toml")
+    _path_arg(p, required=True)
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler="app.info:info_main")
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that cleanup (temporary files) runs as for Ctrl-C."""
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """While a command runs, SIGTERM raises Terminated (the default action would kill the
+    process on the spot and leave its temporary files behind)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminated(signum, frame):
+        raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _say(line: str) -> None:
+    """One line on stderr; a closed stderr is no reason for a traceback."""
+    try:
+        print(line, file=sys.stderr)
+    except (BrokenPipeError, OSError, ValueError):
+        pass
+
+
+def _quiet_stdout() -> None:
+    """The reader of our stdout went away (`| head -1`): point stdout at /dev/null, so the
+    interpreter's final flush does not report a BrokenPipeError either."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    with _sigterm_raises():
+        try:
+            args = build_parser().parse_args(argv)
+            status = _run(args)
+            sys.stdout.flush()  # here, where a closed pipe can still be handled
+            return status
+        except BrokenPipeError:
+            # Like a C tool killed by SIGPIPE (a shell reports 141), silently: the reader
+            # asked for no more (`shadelab info FILE | head -1`).
+            _quiet_stdout()
+            return EXIT_BROKEN_PIPE
+        except Terminated:
+            _say("shadelab: terminated")
+            return EXIT_TERMINATED
+
+
+def _run(args) -> int:
     module_name, func_name = args.handler.split(":")
     try:
-        handler = getattr(importlib.import_module(module_name), func_name)
-        return int(handler(args) or 0)
+        with input_limit_override(getattr(args, "max_input_mb", None)):
+            handler = getattr(importlib.import_module(module_name), func_name)
+            return int(handler(args) or 0)
     except ShadelabError as exc:
-        print(f"shadelab: error: {exc}", file=sys.stderr)
+        _say(f"shadelab: error: {exc}")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print("shadelab: interrupted", file=sys.stderr)
+        _say("shadelab: interrupted")
         return 130
-    except MemoryError:
-        print("shadelab: error: out of memory", file=sys.stderr)
+    except MemoryError:  # the loaders name their file; this is the rest (a huge render...)
+        path = getattr(args, "path", None)
+        _say(f"shadelab: error: {path}: out of memory" if path else
+             "shadelab: error: out of memory")
         return EXIT_BAD_INPUT
+    except (BrokenPipeError, Terminated):
+        raise
     except Exception as exc:  # a bug, not bad input: say so in one line (tests look for it)
         if os.environ.get("SHADELAB_DEBUG"):
             raise
-        print(f"shadelab: internal error: {type(exc).__name__}: {exc} "
-              "(run with SHADELAB_DEBUG=1 for the traceback)", file=sys.stderr)
+        _say(f"shadelab: internal error: {type(exc).__name__}: {exc} "
+             "(run with SHADELAB_DEBUG=1 for the traceback)")
         return EXIT_INTERNAL
 
 

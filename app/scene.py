@@ -13,6 +13,8 @@ from pathlib import Path
 from typing import Any
 
 from app.errors import ShadelabError
+from app.inputs import MAX_SCENE_BYTES, read_input
+from app.paths import resolved, user_path
 
 Vec3 = tuple[float, float, float]
 RGB = tuple[float, float, float]
@@ -176,7 +178,11 @@ def _describe(value: Any) -> str:
 def _number(reader: _Reader, key, value, lo, hi, lo_open, hi_open) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         reader.fail(f"expected a number, got {_describe(value)}", key)
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # a TOML integer beyond float range (10^309 and up)
+        reader.fail(f"must be a finite number, got an integer of {len(str(abs(value)))} "
+                    "digits", key)
     if not math.isfinite(x):
         reader.fail(f"must be a finite number, got {value}", key)
     below = x <= lo if lo_open else x < lo
@@ -307,7 +313,7 @@ def resolve_mesh_spec(spec: str, base_dir: Path | None) -> str:
     """Builtins pass through; file paths resolve relative to the scene file's folder."""
     if spec.startswith("builtin:"):
         return spec
-    p = Path(spec).expanduser()
+    p = user_path(spec)
     if not p.is_absolute() and base_dir is not None:
         p = base_dir / p
     return str(p)
@@ -367,21 +373,22 @@ def parse_scene(doc: dict, path: str | None = None, base_dir: Path | None = None
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a TOML scene file."""
     p = Path(path)
+    data = read_input(p, "scene file", limit=MAX_SCENE_BYTES)  # a regular file, bounded
     try:
-        text = p.read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise ShadelabError("no such file", p) from None
-    except IsADirectoryError:
-        raise ShadelabError("is a directory, not a scene file", p) from None
+        text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ShadelabError(f"not UTF-8 text ({exc.reason} at byte {exc.start})", p) from None
-    except OSError as exc:
-        raise ShadelabError(f"cannot read: {exc.strerror}", p) from None
     try:
         doc = tomllib.loads(text)
+        # tomllib recurses once per nesting level; so does validating what it returns
+        return parse_scene(doc, str(p), resolved(p).parent)
     except tomllib.TOMLDecodeError as exc:
         raise ShadelabError(f"TOML syntax error: {exc}", p) from None
-    return parse_scene(doc, str(p), p.resolve().parent)
+    except RecursionError:
+        raise ShadelabError("arrays or tables are nested too deeply (a scene needs three "
+                            "levels)", p) from None
+    except ValueError as exc:  # an integer of more than 4300 digits
+        raise ShadelabError(f"TOML value error: {str(exc).split(';')[0]}", p) from None
 
 
 def fitted_scene(mesh_spec: str, center, radius: float, source: str | None = None) -> Scene:

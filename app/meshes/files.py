@@ -20,6 +20,7 @@ import numpy as np
 import trimesh
 
 from app.errors import ShadelabError
+from app.inputs import read_input
 from app.meshes.bezier_patches import PatchError, read_patches
 from app.meshes.limits import SizeError, check_ply, stl_is_binary
 from app.meshes.obj_text import ObjTextError, fixed_obj_text
@@ -65,17 +66,9 @@ def read_mesh_file(spec: str) -> RawMesh:
 
 
 def _file_bytes(path: Path, spec: str) -> bytes:
-    if not path.exists():
-        raise ShadelabError("no such file", spec)
-    if path.is_dir():
-        raise ShadelabError("is a directory, not a mesh file", spec)
-    try:
-        data = path.read_bytes()
-    except PermissionError:
-        raise ShadelabError("cannot be read (permission denied)", spec) from None
-    except OSError as exc:
-        raise ShadelabError(f"cannot be read ({exc.strerror or exc})", spec) from None
-    if not data.strip():
+    # a regular file within the input limit, read bounded (app/inputs.py)
+    data = read_input(spec, "mesh file")
+    if not data or data.isspace():  # (isspace: no stripped copy of a large file)
         raise ShadelabError("is empty", spec)
     return data
 

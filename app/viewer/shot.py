@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from app.errors import ShadelabError
-from app.io import write_png
+from app.io import temporary_name, write_png
 
 MAX_TRIES = 1000  # names tried per screenshot before giving up
 _NO_HARD_LINKS = {errno.EPERM, errno.ENOTSUP, errno.EOPNOTSUPP, errno.ENOSYS, errno.EXDEV}
@@ -43,7 +43,8 @@ def save_new_png(folder: str | Path, stem: str, rgb8: np.ndarray,
     except OSError as exc:
         raise ShadelabError(f"cannot create the screenshot folder: {exc.strerror}",
                             folder) from None
-    staging = folder / f".{stem}.{os.getpid()}.staging.png"
+    # named as app/io.py names temporaries, so a later write removes it if a kill leaves it
+    staging = folder / temporary_name(folder / f"{stem}.png")
     write_png(staging, rgb8, text)  # atomic itself; raises ShadelabError on failure
     try:
         for attempt in range(1, MAX_TRIES + 1):
@@ -72,6 +73,6 @@ def _link_exclusive(staging: Path, final: Path) -> None:
             raise
         # A file system without hard links: an exclusive create, then the bytes.
         data = staging.read_bytes()
-        fd = os.open(final, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        fd = os.open(final, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # & ~umask
         with os.fdopen(fd, "wb") as f:
             f.write(data)

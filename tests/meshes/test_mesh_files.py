@@ -266,12 +266,16 @@ def test_an_unreadable_file(tmp_path, monkeypatch):
     """(Through the OS where possible; root reads anything, so the error is also simulated.)"""
     path = write(tmp_path, "locked.obj", "v 0 0 0\n")
     (tmp_path / "locked.obj").chmod(0)
-    from pathlib import Path
+    import os
 
-    def denied(self):
-        raise PermissionError(13, "Permission denied", str(self))
+    real_open = os.open
 
-    monkeypatch.setattr(Path, "read_bytes", denied)
+    def denied(name, *args, **kwargs):
+        if str(name) == str(path):
+            raise PermissionError(13, "Permission denied", str(name))
+        return real_open(name, *args, **kwargs)
+
+    monkeypatch.setattr(os, "open", denied)
     with pytest.raises(ShadelabError, match="permission denied") as caught:
         load_mesh(path)
     assert str(caught.value).startswith(f"{path}: ")

@@ -1,0 +1,185 @@
+"""Reading an input file a user named: a regular file, within the size limit, read bounded.
+
+Every file shadelab reads on a user's behalf (mesh files, scene files, a glTF's buffers, an
+OBJ's material library) comes through `read_input`, which
+
+- expands ``~`` and follows symbolic links; a loop is reported as a loop;
+- refuses anything that is not a regular file once the links are followed (a directory, a
+  named pipe, which would block forever, a character or block device such as /dev/zero,
+  which never ends, a socket), before opening it;
+- refuses a file larger than the input limit, from its size, before reading a byte;
+- opens it non-blocking and checks the opened file again (a pipe swapped in after the check
+  cannot block), then reads at most the limit (a file that grows while read is refused).
+
+The limit (docs/limits.md#input-files) is DEFAULT_MAX_INPUT_MB megabytes, or the
+SHADELAB_MAX_INPUT_MB environment variable, or the ``--max-input-mb`` flag of the commands
+that read files (which sets that variable for the command's duration).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import stat
+from pathlib import Path
+
+from app.errors import ShadelabError
+from app.paths import os_error_text, user_path
+
+MAX_INPUT_ENV = "SHADELAB_MAX_INPUT_MB"
+DEFAULT_MAX_INPUT_MB = 512
+MB = 1 << 20
+OUT_OF_MEMORY = "is too large to load (out of memory)"
+MAX_SCENE_BYTES = 1 * MB  # a scene is a page of TOML; tomllib takes ~0.3 s per MiB
+_NOT_REGULAR = (
+    (stat.S_ISDIR, "is a directory, not a {what}"),
+    (stat.S_ISFIFO, "is a named pipe (FIFO), not a regular file: shadelab reads only files"),
+    (stat.S_ISCHR, "is a character device, not a regular file: shadelab reads only files"),
+    (stat.S_ISBLK, "is a block device, not a regular file: shadelab reads only files"),
+    (stat.S_ISSOCK, "is a socket, not a regular file: shadelab reads only files"),
+)
+
+
+def input_limit() -> int:
+    """The input limit in bytes: SHADELAB_MAX_INPUT_MB (a positive number) or the default."""
+    text = os.environ.get(MAX_INPUT_ENV, "").strip()
+    if not text:
+        return DEFAULT_MAX_INPUT_MB * MB
+    return int(parse_megabytes(text, MAX_INPUT_ENV) * MB)
+
+
+def parse_megabytes(text: str, where: str | None) -> float:
+    """A positive, finite number of megabytes, or a ShadelabError naming `where`."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < 1e9:  # (NaN fails too)
+        raise ShadelabError(f"must be a positive number of megabytes, got {text!r}", where)
+    return value
+
+
+@contextlib.contextmanager
+def input_limit_override(megabytes: float | None):
+    """Set the input limit for a block (the CLI's --max-input-mb); None leaves it alone. An
+    environment variable, so worker processes a command starts inherit it."""
+    if megabytes is None:
+        yield
+        return
+    saved = os.environ.get(MAX_INPUT_ENV)
+    os.environ[MAX_INPUT_ENV] = repr(float(megabytes))
+    try:
+        yield
+    finally:
+        if saved is None:
+            os.environ.pop(MAX_INPUT_ENV, None)
+        else:
+            os.environ[MAX_INPUT_ENV] = saved
+
+
+def describe_size(size: int) -> str:
+    return f"{size / MB:.1f} MB" if size >= MB / 10 else f"{size} bytes"
+
+
+def regular_file(spec: str | os.PathLike, what: str = "file") -> tuple[Path, os.stat_result]:
+    """The path (``~`` expanded) and its stat, after following symbolic links; a ShadelabError
+    naming `spec` for anything that is not a regular file or cannot be examined."""
+    path = user_path(spec)
+    try:
+        info = os.stat(path)
+    except OSError as exc:
+        raise ShadelabError(_missing_text(path, exc), spec) from None
+    _refuse_not_regular(info, what, spec, path)
+    return path, info
+
+
+def read_input(spec: str | os.PathLike, what: str = "file", limit: int | None = None) -> bytes:
+    """The bytes of the regular file `spec` (see the module docstring); `what` names it in
+    messages ("mesh file"); `limit` in bytes defaults to input_limit()."""
+    limit = input_limit() if limit is None else int(limit)
+    path, info = regular_file(spec, what)
+    _refuse_large(info.st_size, limit, spec)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise ShadelabError(f"cannot be read ({os_error_text(exc)})", spec) from None
+    try:
+        opened = os.fstat(fd)  # what was opened, not what the name pointed to a moment ago
+        _refuse_not_regular(opened, what, spec, path)
+        _refuse_large(opened.st_size, limit, spec)
+        with open(fd, "rb", buffering=0, closefd=False) as stream:
+            return _bounded_read(stream, opened.st_size, limit, spec)
+    except MemoryError:
+        raise ShadelabError(OUT_OF_MEMORY, spec) from None
+    except OSError as exc:
+        raise ShadelabError(f"cannot be read ({os_error_text(exc)})", spec) from None
+    finally:
+        os.close(fd)
+
+
+def read_companion(name: str | os.PathLike, referrer: str | os.PathLike,
+                   what: str = "file") -> bytes:
+    """A file another input refers to (a glTF's .bin buffer, an OBJ's .mtl), relative to the
+    referring file's folder, read under the same rules; errors name both files."""
+    path = user_path(name)
+    if not path.is_absolute():
+        path = Path(referrer).parent / path
+    try:
+        return read_input(path, what)
+    except ShadelabError as exc:
+        raise ShadelabError(f"refers to {name}, which {_as_clause(exc.detail)}",
+                            referrer) from None
+
+
+def _as_clause(detail: str) -> str:
+    """'no such file' -> 'is not there'; 'is a named pipe ...' stays as it reads."""
+    if detail == "no such file":
+        return "is not there"
+    if detail.startswith(("is ", "cannot ")):
+        return detail
+    return f"cannot be read ({detail})"
+
+
+def _missing_text(path: Path, exc: OSError) -> str:
+    import errno
+
+    if exc.errno == errno.ENOENT and os.path.islink(path):
+        return f"is a symbolic link to {os.readlink(path)!r}, which does not exist"
+    if exc.errno in (errno.ENOENT, errno.ELOOP):
+        return os_error_text(exc)
+    return f"cannot be read ({os_error_text(exc)})"
+
+
+def _refuse_not_regular(info: os.stat_result, what: str, spec, path: Path) -> None:
+    if stat.S_ISREG(info.st_mode):
+        return
+    text = next((text for test, text in _NOT_REGULAR if test(info.st_mode)),
+                "is not a regular file: shadelab reads only files")
+    if os.path.islink(path):  # name what the link leads to: "x.obj ... (/dev/zero)"
+        text = text.replace(", not", f" ({os.path.realpath(path)}), not", 1)
+    raise ShadelabError(text.format(what=what), spec)
+
+
+def _refuse_large(size: int, limit: int, spec) -> None:
+    if size > limit:
+        raise ShadelabError(f"is {describe_size(size)}, over the input limit of "
+                            f"{describe_size(limit)} (raise it with --max-input-mb or "
+                            f"{MAX_INPUT_ENV})", spec)
+
+
+def _bounded_read(stream, expected: int, limit: int, spec) -> bytes:
+    """Read to the end, at most `limit` bytes. The first read asks for the stated size plus
+    one byte: one allocation of the file's size, and the common case is then one more read
+    that finds the end. /proc files state 0 and are read in chunks up to the limit."""
+    chunks = [stream.read(min(expected, limit) + 1) or b""]
+    total = len(chunks[0])
+    while True:
+        if total > limit:
+            raise ShadelabError(f"grew past the input limit of {describe_size(limit)} while "
+                                "being read", spec)
+        chunk = stream.read(min(limit + 1 - total, 1 << 24))
+        if not chunk:
+            break
+        chunks.append(chunk)
+        total += len(chunk)
+    return chunks[0] if len(chunks) == 1 else b"".join(chunks)
