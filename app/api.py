@@ -20,8 +20,9 @@ from pathlib import Path
 from app.errors import ShadelabError
 from app.frame import Frame
 from app.prepared import MeshCache, PreparedScene, prepare_scene
+from app.render_options import check_reference_size, check_samples, check_size
 from app.resources import default_scene_path
-from app.scene import Scene, fitted_scene, load_scene, resolve_mesh_spec
+from app.scene import Camera, Scene, fitted_scene, load_scene, resolve_mesh_spec
 from app.shading import MODE_NAMES
 from app.uniforms import frame_uniforms
 
@@ -72,12 +73,18 @@ def render(scene: Scene | PreparedScene, mode: str | None = None, size=None, *,
     """Render one mode of a scene into a Frame (colour, depth, face ids, 8-bit image).
 
     analysis=False (GL only) renders just the 8-bit image, the cheaper path PNG output uses."""
+    # the command line's checks, with its words, before anything is loaded or allocated
+    eng = engine(engine_name)
+    samples = check_samples(samples, engine_name)
+    size = None if size is None else check_size(size)
+    if camera is not None and not isinstance(camera, Camera):
+        raise ShadelabError(f"camera must be an app.scene.Camera, got {type(camera).__name__}")
+    if mode is not None and mode not in MODE_NAMES:
+        raise ShadelabError(f"unknown mode {mode!r}; use one of {', '.join(MODE_NAMES)}")
     prepared = scene if isinstance(scene, PreparedScene) else prepare(scene)
     mode = mode or prepared.scene.render.mode
-    if mode not in MODE_NAMES:
-        raise ShadelabError(f"unknown mode {mode!r}; use one of {', '.join(MODE_NAMES)}")
     uniforms = frame_uniforms(prepared, camera, size)
-    eng = engine(engine_name)
     if engine_name == "gl":
         return eng.render(prepared, uniforms, mode, samples=samples, analysis=analysis)
+    check_reference_size(uniforms.size)
     return eng.render(prepared, uniforms, mode)

@@ -9,10 +9,10 @@ from dataclasses import asdict, replace
 import numpy as np
 
 from app import __version__, api
-from app.errors import ShadelabError
 from app.frame import Frame, assert_finite
 from app.io import check_output_path, write_npy, write_npz, write_png
 from app.prepared import PreparedScene
+from app.render_options import check_samples
 from app.shading import MODE_NAMES, MODES
 from app.uniforms import FrameUniforms, frame_uniforms
 
@@ -108,8 +108,7 @@ def write_frames(out, prepared: PreparedScene, frames: list[Frame], engine: str)
 
 def render_main(args) -> int:
     out = check_output_path(args.output)
-    if args.engine == "numpy" and args.samples:
-        raise ShadelabError("--samples needs --engine gl (the reference renders no MSAA)")
+    check_samples(args.samples, args.engine)
     modes = list(MODE_NAMES) if args.mode == "all" else [args.mode]
     # A PNG needs only GL's 8-bit image: the lean target skips the float, id and depth reads.
     analysis = out.suffix.lower() != ".png"

@@ -16,6 +16,7 @@ import threading
 
 from app.errors import ShadelabError
 from app.inputs import DEFAULT_MAX_INPUT_MB, MAX_INPUT_ENV, input_limit_override, parse_megabytes
+from app.render_options import check_samples, check_size
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
@@ -42,9 +43,7 @@ def parse_size(text: str) -> tuple[int, int]:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, got {text!r}") from None
-    if not (0 < w <= 8192 and 0 < h <= 8192):
-        raise argparse.ArgumentTypeError(f"size must be 1..8192 on each side, got {text!r}")
-    return w, h
+    return _checked(check_size, (w, h))
 
 
 def parse_samples(text: str) -> int:
@@ -52,16 +51,19 @@ def parse_samples(text: str) -> int:
         n = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if n < 0 or n > 16 or (n & (n - 1)):
-        raise argparse.ArgumentTypeError(f"samples must be 0 or a power of two up to 16, got {n}")
-    return n
+    return _checked(check_samples, n)
+
+
+def _checked(check, value):
+    """The API's own check, its message as argparse's (the same words in both places)."""
+    try:
+        return check(value)
+    except ShadelabError as exc:
+        raise argparse.ArgumentTypeError(exc.detail) from None
 
 
 def parse_input_mb(text: str) -> float:
-    try:
-        return parse_megabytes(text, None)
-    except ShadelabError as exc:
-        raise argparse.ArgumentTypeError(exc.detail) from None
+    return _checked(lambda value: parse_megabytes(value, None), text)
 
 
 def _path_arg(p, required: bool = False):

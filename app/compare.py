@@ -150,13 +150,16 @@ def _output_folder(path) -> Path | None:
 
     if not path:
         return None
+    from app.paths import os_error_text
+
     out = Path(path)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
         raise ShadelabError("--out must be a folder, and this is a file", out) from None
     except OSError as exc:
-        raise ShadelabError(f"cannot create the --out folder: {exc.strerror}", out) from None
+        raise ShadelabError(f"cannot create the --out folder: {os_error_text(exc)}",
+                            out) from None
     return out
 
 
@@ -164,12 +167,14 @@ def compare_main(args) -> int:
     from app import api
     from app.frame import assert_finite
     from app.io import write_png
+    from app.render_options import check_reference_size
     from app.shading import MODE_NAMES
     from app.uniforms import frame_uniforms
 
     scene = api.load(args.path)
     if args.size is not None:
         scene = replace(scene, render=replace(scene.render, size=tuple(args.size)))
+    check_reference_size(scene.render.size)  # before the mesh is prepared or a pixel drawn
     out = _output_folder(args.out)
     prepared = api.prepare(scene)
     uniforms = frame_uniforms(prepared)

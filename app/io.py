@@ -184,6 +184,52 @@ def atomic_write(path: str | Path, write: Callable[[io.BufferedWriter], None]) -
     return p
 
 
+def staging_folder(final: str | Path, what: str = "folder") -> Path:
+    """A new, empty temporary sibling of `final` to write a folder's files into; publish it
+    with publish_folder, or discard_folder it. Refuses a `final` that is a file."""
+    final = Path(final)
+    check_name_length(final)
+    try:
+        if final.exists() and not final.is_dir():
+            raise ShadelabError("exists and is not a folder", final)
+        parent = final.parent if str(final.parent) else Path(".")
+        parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_temporaries(parent)
+        staging = parent / temporary_name(final)
+        staging.mkdir(mode=0o700)
+    except OSError as exc:
+        raise ShadelabError(f"cannot create the {what}: {os_error_text(exc)}", final) from None
+    return staging
+
+
+def publish_folder(staging: Path, final: str | Path) -> Path:
+    """Give the finished folder its name: one rename when `final` is absent or empty; into an
+    existing folder, file by file (each a rename, which needs no space: a full disk cannot
+    leave a half-written report). Other files already in `final` are kept."""
+    final = Path(final)
+    try:
+        os.chmod(staging, 0o777 & ~current_umask())
+        try:
+            os.rename(staging, final)  # atomic; replaces an empty folder too
+            return final
+        except OSError as exc:
+            if not final.is_dir():
+                raise
+            del exc  # a non-empty folder: move the files in
+        for entry in sorted(os.listdir(staging)):
+            os.replace(staging / entry, final / entry)
+        os.rmdir(staging)
+    except OSError as exc:
+        raise ShadelabError(f"cannot move the finished files into place: "
+                            f"{os_error_text(exc)}", final) from None
+    return final
+
+
+def discard_folder(staging: Path) -> None:
+    """Remove an unpublished staging folder (a failed or interrupted run); none is no-op."""
+    shutil.rmtree(staging, ignore_errors=True)
+
+
 def _remove(path) -> None:
     try:
         os.unlink(path)

@@ -201,7 +201,23 @@ def _unit(v: Vec3) -> Vec3 | None:
 
 
 def check_camera(camera: Camera, path: str | None = None, where: str = "[camera]") -> None:
-    """Eye and target distinct, up not parallel to the view direction (look_at would be NaN)."""
+    """Eye and target distinct, up not parallel to the view direction (look_at would be NaN),
+    fov_y in (0, 180): what the scene loader checks, for cameras made in code too."""
+    for key in ("eye", "target", "up"):
+        value = getattr(camera, key)
+        try:
+            numbers = [float(c) for c in value]
+        except (TypeError, ValueError, OverflowError):
+            numbers = []
+        if len(numbers) != 3 or not all(math.isfinite(c) for c in numbers):
+            raise ShadelabError(f"{where} {key}: expected 3 finite numbers, got "
+                                f"{_describe(value)}", path)
+    try:
+        fov_y = float(camera.fov_y)
+    except (TypeError, ValueError, OverflowError):
+        fov_y = math.nan
+    if not 0 < fov_y < 180:
+        raise ShadelabError(f"{where} fov_y: must be in (0, 180), got {camera.fov_y!r}", path)
     view = tuple(t - e for t, e in zip(camera.target, camera.eye, strict=True))
     forward = _unit(view)
     if forward is None:

@@ -22,8 +22,7 @@ from app.bench.run import run_plan, task_count
 from app.bench.schema import validate
 from app.bench.stand_in import mesh_cases
 from app.bench.timing import is_software
-from app.errors import ShadelabError
-from app.io import atomic_write
+from app.io import atomic_write, discard_folder, publish_folder, staging_folder
 from app.prepared import MeshCache
 
 MESHES_ENV = "SHADELAB_MESHES"  # where the shared test meshes are; default ../shared/meshes
@@ -58,16 +57,10 @@ def command_line(args) -> str:
 
 
 def output_folder(path) -> Path:
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ShadelabError("exists and is not a folder", out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ShadelabError(f"cannot create the report folder: {exc.strerror}", out) from None
-    if not os.access(out, os.W_OK):
-        raise ShadelabError("report folder is not writable", out)
-    return out
+    """The report is written into a temporary sibling of the --out folder and renamed into
+    place at the end (app/io.py publish_folder): a failed, interrupted or out-of-space run
+    leaves no partial report, and an existing report stays whole until the new one is."""
+    return staging_folder(path, "report folder")
 
 
 def _progress():
@@ -96,8 +89,15 @@ def write_figures(out: Path, results: dict, artifacts) -> list[str]:
 
 
 def bench_main(args) -> int:
+    staging = output_folder(args.out)
+    try:
+        return _bench(args, staging)
+    finally:
+        discard_folder(staging)  # a failed run's files; nothing once the report is published
+
+
+def _bench(args, out: Path) -> int:
     started = time.perf_counter()
-    out = output_folder(args.out)
     plan = QUICK if args.quick else FULL
     from app.gpu.engine import GLEngine
 
@@ -134,6 +134,7 @@ def bench_main(args) -> int:
     atomic_write(out / "results.json", lambda f: f.write(text.encode("utf-8")))
     report = render_report(results)
     atomic_write(out / "report.md", lambda f: f.write(report.encode("utf-8")))
+    out = publish_folder(out, args.out)
     if args.json:
         sys.stdout.write(text + "\n")
     print(f"shadelab bench: wrote {out / 'report.md'}, results.json and {len(files)} figures "

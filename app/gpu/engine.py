@@ -8,21 +8,30 @@ from app.gpu.renderer import Renderer
 from app.prepared import PreparedScene
 from app.uniforms import FrameUniforms
 
+TARGET_CACHE = 4  # render targets kept: the bench alternates a few sizes and kinds
+
 
 class GLEngine:
     name = "gl"
 
-    def __init__(self, ctx=None):
+    def __init__(self, ctx=None, target_limit: int = TARGET_CACHE):
         self.ctx = ctx or shared_context()
         self.renderer = Renderer(self.ctx)
-        self._targets: dict[tuple, OffscreenTarget] = {}
+        self._targets: dict[tuple, OffscreenTarget] = {}  # least recently used first
+        self.target_limit = target_limit
         self.renderer_string = renderer_string(self.ctx)
 
     def target(self, size, samples: int = 0, analysis: bool = True) -> OffscreenTarget:
+        """The target for this size and kind: kept for reuse, at most target_limit of them
+        (a long-lived process rendering many sizes must not keep one per size forever)."""
         key = (tuple(size), samples, analysis)
-        if key not in self._targets:
-            self._targets[key] = OffscreenTarget(self.ctx, size, samples, analysis)
-        return self._targets[key]
+        target = self._targets.pop(key, None)
+        if target is None:
+            while len(self._targets) >= self.target_limit:  # room first: peak memory
+                self._targets.pop(next(iter(self._targets))).release()
+            target = OffscreenTarget(self.ctx, size, samples, analysis)  # releases on failure
+        self._targets[key] = target
+        return target
 
     def draw(self, prepared: PreparedScene, uniforms: FrameUniforms, mode: str,
              samples: int = 0, general: bool = False, analysis: bool = True) -> OffscreenTarget:

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.driver_output import held_stderr
 from app.errors import ShadelabError
+from app.gpu.limits import DriverLimits, check_target
 
 _INSTALL_HINT = ("install Mesa's EGL and OpenGL drivers (Debian/Ubuntu: apt-get install "
                  "libegl1 libgl1-mesa-dri libegl-mesa0), or use --engine numpy")
@@ -16,11 +18,19 @@ def create_context(require: int = 330):
         import moderngl
     except ImportError as exc:  # the wheel or its libGL dependency is missing
         raise ShadelabError(f"cannot import moderngl ({exc}); {_INSTALL_HINT}") from None
-    try:
-        return moderngl.create_standalone_context(backend="egl", require=require)
-    except Exception as exc:  # glcontext raises plain Exceptions with the EGL error
+    with held_stderr() as held:  # Mesa's loader warnings: after our error line, not before
+        try:
+            ctx = moderngl.create_standalone_context(backend="egl", require=require)
+        except Exception as exc:  # glcontext raises plain Exceptions with the EGL error
+            failure = exc
+        else:
+            failure = None
+    if failure is not None:
+        said = f"; {held.first()}" if held.first() else ""
         raise ShadelabError(f"cannot create an OpenGL {require // 100}.{require % 100 // 10} "
-                            f"context through EGL ({exc}); {_INSTALL_HINT}") from None
+                            f"context through EGL ({failure}{said}); {_INSTALL_HINT}")
+    held.release()
+    return ctx
 
 
 _SHARED: dict[str, object] = {}
@@ -60,6 +70,27 @@ class OffscreenTarget:
     def __init__(self, ctx, size: tuple[int, int], samples: int = 0, analysis: bool = True):
         self.ctx, self.size, self.samples, self.analysis = ctx, tuple(size), samples, analysis
         self._owned: list = []
+        check_target(DriverLimits.of(ctx), self.size, samples, analysis)  # before allocating
+        try:
+            self._allocate()
+        except BaseException as exc:
+            self.release()  # what was allocated before the failure is not kept
+            _ = ctx.error  # and the GL error it left is cleared (read = reset)
+            if isinstance(exc, MemoryError):
+                raise ShadelabError(f"out of memory allocating a {self._described()} render "
+                                    "target") from None
+            if type(exc).__module__.startswith("moderngl"):  # moderngl.Error: refused
+                raise ShadelabError(f"the OpenGL driver cannot allocate a {self._described()} "
+                                    f"render target ({exc})") from None
+            raise
+
+    def _described(self) -> str:
+        w, h = self.size
+        return f"{w}x{h}" + (f", {self.samples}-sample" if self.samples else "") + \
+            (" float" if self.analysis else " 8-bit")
+
+    def _allocate(self) -> None:
+        ctx, samples, analysis = self.ctx, self.samples, self.analysis
         own = self._own
         size = self.size
         self.color8 = own(ctx.texture(size, 4))

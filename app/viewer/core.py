@@ -18,9 +18,11 @@ from pathlib import Path
 from app import api
 from app.capture import metadata
 from app.errors import ShadelabError
+from app.gpu.limits import DriverLimits, check_target
 from app.gpu.offscreen import OffscreenTarget, parking_framebuffer, renderer_string
 from app.gpu.renderer import Renderer
 from app.prepared import MeshCache, PreparedScene, prepare_scene
+from app.render_options import check_samples
 from app.scene import Camera, Scene
 from app.shading import MODE_NAMES, MODES
 from app.uniforms import frame_uniforms
@@ -67,7 +69,8 @@ class ViewerCore:
 
     def __init__(self, ctx, *, samples: int = 0, screenshot_dir: str | Path = "screenshots"):
         self.ctx = ctx
-        self.samples = samples
+        self.samples = check_samples(samples)
+        check_target(DriverLimits.of(ctx), (1, 1), self.samples, analysis=False)
         self.screenshot_dir = Path(screenshot_dir)
         self.renderer = Renderer(ctx)
         self.renderer_string = renderer_string(ctx)
@@ -86,7 +89,7 @@ class ViewerCore:
         self.last_views: list[View] = []
         self.quit_requested = False
         self.screenshots: list[Path] = []
-        self._screenshot_pending = False
+        self._screenshots_pending = 0
         self._staged_scene: Scene | None = None  # the last edited scene that staged cleanly
 
     # ------------------------------------------------------------------ scenes
@@ -106,15 +109,23 @@ class ViewerCore:
 
     def drop(self, path) -> bool:
         """A file dropped on the window: shown if it loads, else its error goes to the HUD."""
+        if not self._try_open(path, "cannot load"):
+            return False
+        self.say(f"loaded {path}")
+        return True
+
+    def _try_open(self, path, failure: str) -> bool:
+        """open(path), or the error in the HUD and the last good scene kept. Whatever the
+        loaders raise (a ShadelabError, or a bug's exception), the viewer goes on."""
         try:
             self.open(path)
         except Exception as exc:  # noqa: BLE001 - a bad file must never close the viewer
             # A ShadelabError names the file it blames (maybe a mesh the scene refers to).
-            text = (f"cannot load: {exc}" if isinstance(exc, ShadelabError)
-                    else f"cannot load {path}: {type(exc).__name__}: {exc}")
+            text = (f"{failure}: {exc}" if isinstance(exc, ShadelabError)
+                    else f"{failure} {path or 'the default scene'}: {type(exc).__name__}: "
+                         f"{exc}")
             self.say(text, error=True)
             return False
-        self.say(f"loaded {path}")
         return True
 
     def _stage(self, prepared: PreparedScene) -> None:
@@ -152,18 +163,14 @@ class ViewerCore:
         if effect & Effect.RELOAD:
             self.reload()
         if effect & Effect.SCREENSHOT:
-            self._screenshot_pending = True  # taken after the next frame is drawn
+            self._screenshots_pending += 1  # taken after the next frame: one file per press
         if effect & Effect.QUIT:
             self.quit_requested = True
         return effect
 
     def reload(self) -> None:
-        try:
-            self.open(self.path)
-        except ShadelabError as exc:
-            self.say(f"reload failed: {exc}", error=True)
-            return
-        self.say("reloaded from disk")
+        if self._try_open(self.path, "reload failed"):
+            self.say("reloaded from disk")
 
     def say(self, text: str, error: bool = False) -> None:
         """A HUD message (also printed, so a log shows what happened)."""
@@ -186,7 +193,11 @@ class ViewerCore:
         self.size = size
         if 0 in size:
             return
-        self.target = OffscreenTarget(self.ctx, size, self.samples, analysis=False)
+        try:
+            self.target = OffscreenTarget(self.ctx, size, self.samples, analysis=False)
+        except ShadelabError as exc:  # beyond the driver's limits: say so, draw nothing
+            self.say(f"cannot draw at {size[0]}x{size[1]}: {exc}", error=True)
+            return
         if self.samples:
             self._resolved_fbo = self.ctx.framebuffer([self.target.resolved_color8])
 
@@ -203,12 +214,13 @@ class ViewerCore:
         modes = MODE_NAMES if state.compare else (state.mode,)
         camera = self.camera()
         viewports = comparison_viewports(self.size, len(modes))
-        if state.compare:
-            camera = panel_camera(camera, self.size, viewports[0][2:])
+        if state.compare:  # one camera for every panel (the widest: a 1-px window has 0s)
+            camera = panel_camera(camera, self.size, max(v[2:] for v in viewports))
         return [View(mode, viewport, frame_uniforms(
                     self.prepared, camera, viewport[2:], term_view=state.term_view,
                     show_normals=state.show_normals))
-                for mode, viewport in zip(modes, viewports, strict=True)]
+                for mode, viewport in zip(modes, viewports, strict=True)
+                if viewport[2] > 0 and viewport[3] > 0]  # a 1-px window: panels of width 0
 
     def frame(self, seconds: float = 0.0) -> bool:
         """Advance the animation by `seconds` and draw the 3D image; False if nothing could
@@ -219,9 +231,9 @@ class ViewerCore:
             self.restage()
         views = self.last_views = self.views()
         self.timer.measure(lambda: self._draw(views))
-        if self._screenshot_pending:
-            self._screenshot_pending = False
-            self._screenshot(views)
+        if self._screenshots_pending:
+            count, self._screenshots_pending = self._screenshots_pending, 0
+            self._screenshot(views, count)
         return True
 
     def _draw(self, views: list[View]) -> None:
@@ -251,7 +263,8 @@ class ViewerCore:
         return self.target.read()["color8"]
 
     # ------------------------------------------------------------------ screenshots
-    def _screenshot(self, views: list[View]) -> None:
+    def _screenshot(self, views: list[View], count: int = 1) -> None:
+        """`count` files of the frame just drawn (presses faster than frames each get one)."""
         modes = ",".join(view.mode for view in views)
         meta = metadata(self.prepared, views[0].uniforms, modes, "gl", self.renderer_string)
         meta["size"] = "{}x{}".format(*self.size)
@@ -260,16 +273,18 @@ class ViewerCore:
             "term_view": self.state.term_view, "normals_as_colour": self.state.show_normals,
             "wireframe": self.state.wireframe, "light_angle": self.state.light_angle,
             "samples": self.samples, "back_faces_skipped": self.culled})
-        stem = screenshot_stem(Path(scene_name(self.prepared.scene)).stem,
-                               "compare" if len(views) > 1 else views[0].mode,
-                               len(self.screenshots) + 1)
-        try:
-            path = save_new_png(self.screenshot_dir, stem, self.image(), meta)
-        except ShadelabError as exc:
-            self.say(f"screenshot failed: {exc}", error=True)
-            return
-        self.screenshots.append(path)
-        self.say(f"screenshot {path}")
+        image = self.image()
+        for _ in range(count):
+            stem = screenshot_stem(Path(scene_name(self.prepared.scene)).stem,
+                                   "compare" if self.state.compare else views[0].mode,
+                                   len(self.screenshots) + 1)
+            try:
+                path = save_new_png(self.screenshot_dir, stem, image, meta)
+            except ShadelabError as exc:
+                self.say(f"screenshot failed: {exc}", error=True)
+                return
+            self.screenshots.append(path)
+            self.say(f"screenshot {path}")
 
     # ------------------------------------------------------------------ HUD facts
     def mode_label(self) -> str:

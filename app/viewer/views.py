@@ -31,6 +31,8 @@ def panel_camera(camera: Camera, window_size: tuple[int, int],
     """The comparison view's camera: the same eye, target and up, with the vertical field of
     view widened so that each (narrower) panel spans the single view's full width: every
     panel shows what the single view shows, at the panel's scale, and more above and below."""
+    if min(*window_size, *panel_size) <= 0:  # nothing of that size is drawn
+        return camera
     widen = (window_size[0] / window_size[1]) / (panel_size[0] / panel_size[1])
     if widen <= 1.0:
         return camera

@@ -9,6 +9,7 @@ shortcuts.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -16,6 +17,7 @@ import moderngl_window as mglw
 from moderngl_window.timers.clock import Timer
 
 from app.demo import display_available
+from app.driver_output import held_stderr
 from app.errors import ShadelabError
 from app.viewer.core import ViewerCore, load_for_view
 from app.viewer.keymap import KEY_NAMES, action_for_char, action_for_key
@@ -54,18 +56,43 @@ def run_viewer(path=None, window=None, size=None, samples=0, screenshot_dir="scr
 
 
 def _open_window(name: str, size):
-    try:
-        window_cls = mglw.get_local_window_cls(name)
-        wnd = window_cls(title="shadelab", size=size, resizable=True, visible=True,
-                         gl_version=(3, 3), aspect_ratio=None, vsync=True, samples=0,
-                         cursor=True, backend="egl" if name == "headless" else None)
-    except Exception as exc:  # each backend raises its own types (no X server, no GLX, ...)
-        raise ShadelabError(f"cannot open a {name} window ({type(exc).__name__}: {exc}); "
-                            "use shadelab render [PATH] -o image.png to render without "
-                            "a window") from None
+    # what Mesa, GLX or GLFW print while the window opens is held back: on failure the
+    # one error line comes first (its first line is quoted in it), on success it follows
+    with held_stderr() as held:
+        try:
+            window_cls = mglw.get_local_window_cls(name)
+            wnd = window_cls(title="shadelab", size=size, resizable=True, visible=True,
+                             gl_version=(3, 3), aspect_ratio=None, vsync=True, samples=0,
+                             cursor=True, backend="egl" if name == "headless" else None)
+        except Exception as exc:  # each backend raises its own types (no X server, ...)
+            failure = exc
+        else:
+            failure = None
+    if failure is not None:
+        raise ShadelabError(f"cannot open a {name} window{_on_display(name)} "
+                            f"({_reason(failure, held.first())}); use shadelab render "
+                            "[PATH] -o image.png to render without a window") from None
+    held.release()
     mglw.activate_context(window=wnd)
     wnd.exit_key = None  # Esc goes through the key map like every other key
     return wnd
+
+
+def _on_display(name: str) -> str:
+    """' on display ":59"' for the window systems that use DISPLAY."""
+    display = os.environ.get("DISPLAY")
+    if name == "headless" or not display or not sys.platform.startswith("linux"):
+        return ""
+    return f" on display {display!r}"
+
+
+def _reason(exc: Exception, driver_said: str) -> str:
+    """Why the window did not open, without the backends' confusing wording (pyglet says
+    'Cannot connect to "None"' whatever DISPLAY is)."""
+    if type(exc).__name__ == "NoSuchDisplayException":
+        return "no X server answers there"
+    text = f"{type(exc).__name__}: {exc}"
+    return f"{text}; {driver_said}" if driver_said else text
 
 
 def _run(app: ViewerApp, frames: int | None) -> None:
@@ -159,11 +186,17 @@ class ViewerApp(mglw.WindowConfig):
         return bool(getattr(imgui.get_io(), f"want_capture_{what}"))
 
     def on_key_event(self, key, action, modifiers) -> None:
-        if self.imgui is not None:
-            self.imgui.key_event(key, action, modifiers)
-        if action != self.wnd.keys.ACTION_PRESS or self._captured("keyboard"):
-            return
         name = self.key_names.get(key)
+        if self.imgui is not None and name != "TAB":
+            # Tab never reaches imgui: there it moves keyboard focus into a panel field the
+            # user did not click, and later shortcuts would be typed into it
+            self.imgui.key_event(key, action, modifiers)
+        if action != self.wnd.keys.ACTION_PRESS:
+            return
+        if name != "TAB" and self._captured("keyboard"):  # a field the user clicked is active
+            if name == "ESCAPE":  # imgui leaves the field (and restores its value)
+                self.core.say("left the panel field (Esc again quits)")
+            return
         action_name = action_for_key(name) if name else None
         if action_name:
             self.core.act(action_name)

@@ -41,8 +41,11 @@ log["F1 panel"] = core.state.show_panel
 
 app._captured = lambda what: True  # imgui owns keyboard and mouse (a panel field is active)
 app.on_unicode_char_entered("1")
-app.on_key_event("my-tab", press, mods)
 log["captured keys"] = core.state.mode
+app.on_key_event("my-tab", press, mods)  # Tab never goes to imgui: it stays a shortcut
+log["Tab with a field active"] = core.state.mode
+app.on_key_event("my-esc", press, mods)
+log["Esc with a field active"] = [wnd.is_closing, core.message.text]
 app.on_mouse_press_event(10, 10, wnd.mouse.left)
 app.on_mouse_drag_event(12, 10, 25, 0)
 app.on_mouse_scroll_event(0, 3)
@@ -92,6 +95,8 @@ def test_window_events_reach_the_state_unless_imgui_has_them(tmp_path):
         "Tab released": "phong",  # only presses act
         "F1 panel": False,
         "captured keys": "phong",  # typed into the panel: no shortcut fired
+        "Tab with a field active": "flat",
+        "Esc with a field active": [False, "left the panel field (Esc again quits)"],
         "captured mouse at home": True,
         "orbit yaw": 350.0,  # 25 px right x 0.4°/px, turning the object right
         "right-drag pans": True,
