@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from app.inputs import out_of_memory_names
 from app.layout import build_layout
 from app.meshes import load_mesh, prepare_mesh
 from app.scene import load_scene
@@ -37,9 +38,10 @@ def info_report(path: str) -> dict:
 
 
 def mesh_statistics(spec: str, normals: str = "file", crease_angle: float = 30.0) -> dict:
-    loaded = load_mesh(spec)
-    prepared = prepare_mesh(loaded, normals=normals, crease_angle=crease_angle)
-    layout = build_layout(prepared)
+    with out_of_memory_names(spec):
+        loaded = load_mesh(spec)
+        prepared = prepare_mesh(loaded, normals=normals, crease_angle=crease_angle)
+        layout = build_layout(prepared)
     vertices, faces = len(prepared.positions), len(prepared.faces)
     positions = loaded.positions
     low, high = positions.min(axis=0), positions.max(axis=0)

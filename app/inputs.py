@@ -30,6 +30,7 @@ MAX_INPUT_ENV = "SHADELAB_MAX_INPUT_MB"
 DEFAULT_MAX_INPUT_MB = 512
 MB = 1 << 20
 OUT_OF_MEMORY = "is too large to load (out of memory)"
+NUL_IN_PATH = "the path contains a NUL character, which no file name can hold"
 MAX_SCENE_BYTES = 1 * MB  # a scene is a page of TOML; tomllib takes ~0.3 s per MiB
 _NOT_REGULAR = (
     (stat.S_ISDIR, "is a directory, not a {what}"),
@@ -77,6 +78,16 @@ def input_limit_override(megabytes: float | None):
             os.environ[MAX_INPUT_ENV] = saved
 
 
+@contextlib.contextmanager
+def out_of_memory_names(spec):
+    """A MemoryError anywhere in the block (reading, parsing, preparing) becomes the one-line
+    error naming the file: `FILE: is too large to load (out of memory)`."""
+    try:
+        yield
+    except MemoryError:
+        raise ShadelabError(OUT_OF_MEMORY, spec) from None
+
+
 def describe_size(size: int) -> str:
     return f"{size / MB:.1f} MB" if size >= MB / 10 else f"{size} bytes"
 
@@ -89,6 +100,8 @@ def regular_file(spec: str | os.PathLike, what: str = "file") -> tuple[Path, os.
         info = os.stat(path)
     except OSError as exc:
         raise ShadelabError(_missing_text(path, exc), spec) from None
+    except ValueError:  # "embedded null byte"
+        raise ShadelabError(NUL_IN_PATH, spec) from None
     _refuse_not_regular(info, what, spec, path)
     return path, info
 

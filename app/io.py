@@ -38,6 +38,9 @@ def check_output_path(path: str | Path, kinds=OUTPUT_KINDS) -> Path:
     """Refuse an output we could not write, before any rendering work."""
     p = Path(path)
     parent = p.parent if str(p.parent) else Path(".")
+    if "\0" in str(p):
+        raise ShadelabError("the path contains a NUL character, which no file name can hold",
+                            str(p).replace("\0", "\\0"))
     check_name_length(p)
     try:
         if stat.S_ISDIR(os.stat(p).st_mode):

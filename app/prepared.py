@@ -5,13 +5,12 @@ Both back ends (GPU and reference) and every front end (capture, viewer, bench) 
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from app.errors import ShadelabError
-from app.inputs import OUT_OF_MEMORY
+from app.inputs import out_of_memory_names
 from app.layout import Layout, build_layout
 from app.meshes import MeshData, PreparedMesh, load_mesh, prepare_mesh
 from app.scene import Scene, SceneObject
@@ -33,15 +32,6 @@ class PreparedObject:
         return bool(np.linalg.det(self.model[:3, :3]) < 0)
 
 
-@contextmanager
-def _out_of_memory_names(spec: str):
-    """A MemoryError anywhere in loading or preparing a mesh names the mesh."""
-    try:
-        yield
-    except MemoryError:
-        raise ShadelabError(OUT_OF_MEMORY, spec) from None
-
-
 @dataclass
 class MeshCache:
     """Loaded and prepared meshes, reused across scenes (the viewer re-prepares live).
@@ -55,14 +45,14 @@ class MeshCache:
 
     def load(self, spec: str) -> MeshData:
         if spec not in self.loaded:
-            with _out_of_memory_names(spec):
+            with out_of_memory_names(spec):
                 self.loaded[spec] = load_mesh(spec)
         return self._used(self.loaded, spec)
 
     def prepare(self, spec: str, normals: str, crease_angle: float) -> tuple[PreparedMesh, Layout]:
         key = (spec, normals, float(crease_angle))
         if key not in self.prepared:
-            with _out_of_memory_names(spec):
+            with out_of_memory_names(spec):
                 mesh = prepare_mesh(self.load(spec), normals=normals, crease_angle=crease_angle)
                 self.prepared[key] = (mesh, build_layout(mesh))
         return self._used(self.prepared, key)

@@ -351,8 +351,12 @@ def _read_objects(doc: dict, path: str | None, base_dir: Path | None) -> tuple[S
         scale = r.vector("scale", (1.0, 1.0, 1.0), allow_scalar=True)
         if any(abs(s) < 1e-12 for s in scale):
             r.fail("components must be non-zero (a zero scale has no normals)", "scale")
+        try:
+            mesh = resolve_mesh_spec(mesh, base_dir)
+        except ShadelabError as exc:  # ~nosuchuser/...: name the scene file and the object
+            r.fail(str(exc), "mesh")
         obj = SceneObject(
-            mesh=resolve_mesh_spec(mesh, base_dir),
+            mesh=mesh,
             translate=r.vector("translate", (0.0, 0.0, 0.0)),
             rotate=r.vector("rotate", (0.0, 0.0, 0.0), lo=-1e6, hi=1e6),
             scale=scale,

@@ -79,7 +79,7 @@ class OffscreenTarget:
             if isinstance(exc, MemoryError):
                 raise ShadelabError(f"out of memory allocating a {self._described()} render "
                                     "target") from None
-            if type(exc).__module__.startswith("moderngl"):  # moderngl.Error: refused
+            if type(exc).__module__.lstrip("_") == "moderngl":  # moderngl.Error: refused
                 raise ShadelabError(f"the OpenGL driver cannot allocate a {self._described()} "
                                     f"render target ({exc})") from None
             raise
