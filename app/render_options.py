@@ -44,8 +44,8 @@ def check_samples(samples, engine_name: str = "gl") -> int:
         raise ShadelabError(f"samples must be 0 or a power of two up to {MAX_SAMPLES}, "
                             f"got {n}")
     if n and engine_name != "gl":
-        raise ShadelabError("samples need the gl engine (the NumPy reference renders no "
-                            "MSAA)")
+        raise ShadelabError("samples need the gl engine: the NumPy reference renders no "
+                            "MSAA (--samples needs --engine gl)")
     return n
 
 
