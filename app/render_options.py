@@ -15,7 +15,7 @@ from app.errors import ShadelabError
 from app.scene import MAX_SIZE
 
 MAX_SAMPLES = 16  # the most any driver offers; the driver's own maximum is checked later
-REFERENCE_BYTES_PER_PIXEL = 300  # peak, rendering and comparing; measured 277 at full cover
+REFERENCE_BYTES_PER_PIXEL = 300  # peak, rendering and comparing; measured 284 at full cover
 REFERENCE_MAX_BYTES = 6 << 30
 
 
