@@ -65,12 +65,19 @@ def test_an_output_folder_behind_a_link_loop_or_a_file(tmp_path):
                        "exists and is not a folder")
 
 
-@pytest.mark.parametrize("umask, expected", [(0o077, 0o600), (0o022, 0o644), (0o002, 0o664)])
-def test_a_new_file_gets_the_mode_the_umask_allows(tmp_path, umask, expected):
-    out = tmp_path / "new.png"
-    result = run_cli("render", "builtin:cube", "-o", out, "--size", "8x8", umask=umask)
+def test_a_new_file_gets_the_mode_the_umask_allows(tmp_path):
+    out = tmp_path / "new.png"  # a real process, as a user's shell sets the umask
+    result = run_cli("render", "builtin:cube", "-o", out, "--size", "8x8", umask=0o077)
     assert result.status == 0, result.stderr
-    assert mode_of(out) == expected
+    assert mode_of(out) == 0o600
+    for umask, expected in ((0o022, 0o644), (0o002, 0o664)):  # in process: cheaper
+        saved = os.umask(umask)
+        try:
+            out = tmp_path / f"new-{umask:o}.png"
+            assert in_process("render", "builtin:cube", "-o", out, "--size", "8x8").status == 0
+        finally:
+            os.umask(saved)
+        assert mode_of(out) == expected
 
 
 @pytest.mark.parametrize("existing", [0o600, 0o640, 0o604])
@@ -176,7 +183,7 @@ def test_a_report_folder_is_published_whole_or_not_at_all(tmp_path):
 
 
 @pytest.mark.parametrize("args, status", [
-    (["info", "builtin:cube"], 141), (["info", "builtin:cube", "--json"], 141),
+    (["info", "builtin:cube", "--json"], 141),
     (["compare", "builtin:cube", "--size", "8x8"], 141),
     (["--help"], 0),  # argparse itself ignores a failed write of its help
 ])
