@@ -150,9 +150,11 @@ def _output_folder(path) -> Path | None:
 
     if not path:
         return None
+    from app.io import check_name_length
     from app.paths import os_error_text
 
     out = Path(path)
+    check_name_length(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except FileExistsError:

@@ -19,19 +19,20 @@ that read files (which sets that variable for the command's duration).
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import stat
 from pathlib import Path
 
 from app.errors import ShadelabError
-from app.paths import os_error_text, user_path
+from app.paths import os_error_text, shortened, user_path
 
 MAX_INPUT_ENV = "SHADELAB_MAX_INPUT_MB"
 DEFAULT_MAX_INPUT_MB = 512
 MB = 1 << 20
 OUT_OF_MEMORY = "is too large to load (out of memory)"
 NUL_IN_PATH = "the path contains a NUL character, which no file name can hold"
-MAX_SCENE_BYTES = 1 * MB  # a scene is a page of TOML; tomllib takes ~0.3 s per MiB
+MAX_SCENE_BYTES = 1 * MB  # a scene is a page of TOML; tomllib: seconds per MiB of arrays
 _NOT_REGULAR = (
     (stat.S_ISDIR, "is a directory, not a {what}"),
     (stat.S_ISFIFO, "is a named pipe (FIFO), not a regular file: shadelab reads only files"),
@@ -99,7 +100,8 @@ def regular_file(spec: str | os.PathLike, what: str = "file") -> tuple[Path, os.
     try:
         info = os.stat(path)
     except OSError as exc:
-        raise ShadelabError(_missing_text(path, exc), spec) from None
+        named = shortened(spec) if exc.errno == errno.ENAMETOOLONG else spec
+        raise ShadelabError(_missing_text(path, exc), named) from None
     except ValueError:  # "embedded null byte"
         raise ShadelabError(NUL_IN_PATH, spec) from None
     _refuse_not_regular(info, what, spec, path)
@@ -154,8 +156,6 @@ def _as_clause(detail: str) -> str:
 
 
 def _missing_text(path: Path, exc: OSError) -> str:
-    import errno
-
     if exc.errno == errno.ENOENT and os.path.islink(path):
         return f"is a symbolic link to {os.readlink(path)!r}, which does not exist"
     if exc.errno in (errno.ENOENT, errno.ELOOP):

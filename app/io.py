@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from app.errors import ShadelabError
-from app.paths import os_error_text
+from app.paths import os_error_text, shortened
 
 OUTPUT_KINDS = (".png", ".npz", ".npy")
 # zlib level. A 1024² sphere: level 1 36 ms, 199 KiB; 6 74 ms, 117 KiB; 9 441 ms, 95 KiB.
@@ -72,15 +72,7 @@ def check_name_length(path: Path) -> None:
     size = len(os.fsencode(path.name))
     if size > limit:
         raise ShadelabError(f"the name is too long for the file system ({size} bytes; at "
-                            f"most {limit})", _shortened(path))
-
-
-def _shortened(path: Path) -> str:
-    """A path whose name is shortened for a one-line message: 'aaaa…aaaa.png (300 bytes)'."""
-    name = path.name
-    if len(name) <= 60:
-        return str(path)
-    return str(path.parent / f"{name[:24]}…{name[-24:]}")
+                            f"most {limit})", shortened(path))
 
 
 def _name_max(folder: Path) -> int:

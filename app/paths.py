@@ -37,6 +37,16 @@ def os_error_text(exc: OSError) -> str:
     return _WORDS.get(exc.errno, exc.strerror or type(exc).__name__)
 
 
+def shortened(path: str | os.PathLike) -> str:
+    """A path whose last name is too long to read in a one-line message, shortened
+    ('aaaa…aaaa.png'); other paths unchanged."""
+    path = Path(path)
+    name = path.name
+    if len(name) <= 60:
+        return str(path)
+    return str(path.parent / f"{name[:24]}…{name[-24:]}")
+
+
 def user_path(spec: str | os.PathLike) -> Path:
     """`spec` with a leading ``~`` or ``~user`` expanded; an unknown user is bad input (pathlib
     raises RuntimeError for it, which would otherwise end as an internal error)."""
