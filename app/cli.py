@@ -1,7 +1,8 @@
 """The ``shadelab`` command line: argparse subcommands, each handled by a lazily imported module.
 
-Only argparse and the error type are imported here, so ``shadelab info`` and
-``shadelab render`` never load window or plotting code.
+Only argparse, the error type and the small argument checks the API shares (app/inputs.py,
+app/render_options.py) are imported here, so ``shadelab info`` and ``shadelab render`` never
+load window or plotting code.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import sys
 import threading
 
 from app.errors import ShadelabError
-from app.inputs import DEFAULT_MAX_INPUT_MB, MAX_INPUT_ENV, input_limit_override, parse_megabytes
+from app.inputs import MAX_INPUT_ENV, input_limit_override, parse_megabytes
+from app.limits import DEFAULT_MAX_INPUT_MB
 from app.render_options import check_samples, check_size
 
 EXIT_BAD_INPUT = 2
@@ -36,6 +38,16 @@ class _Parser(argparse.ArgumentParser):
     def _sub(self) -> str:
         parts = self.prog.split()
         return f"{parts[-1]} " if len(parts) > 1 else ""
+
+
+class _Version(argparse.Action):
+    """--version: the package metadata is read only when asked for."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from app.version import __version__
+
+        print(f"shadelab {__version__}")
+        parser.exit()
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -80,14 +92,14 @@ def _path_arg(p, required: bool = False):
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="shadelab", description=(
         "Show, measure and verify flat, Gouraud and Phong shading."))
-    parser.add_argument("--version", action="version", version="shadelab 0.1.0")
+    parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
 
     p = sub.add_parser("demo", help="the viewer on the default scene (or a triptych if headless)")
     p.add_argument("-o", "--output", default="shadelab-demo.png",
                    help="where the headless triptych goes (default: %(default)s)")
-    p.set_defaults(handler="app.demo:demo_main")
+    p.set_defaults(handler="app.viewer.demo:demo_main")
 
     p = sub.add_parser("view", help="interactive viewer")
     _path_arg(p)
@@ -123,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="a small sweep (under two minutes)")
     p.add_argument("--out", default="bench-out", help="report folder (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print results.json to stdout too")
-    p.set_defaults(handler="app.bench:bench_main")
+    p.set_defaults(handler="app.bench.main:bench_main")
 
     p = sub.add_parser("info", help="mesh statistics and layout efficiency")
     _path_arg(p, required=True)

@@ -25,14 +25,13 @@ import stat
 from pathlib import Path
 
 from app.errors import ShadelabError
+from app.limits import DEFAULT_MAX_INPUT_MB
 from app.paths import os_error_text, shortened, user_path
 
 MAX_INPUT_ENV = "SHADELAB_MAX_INPUT_MB"
-DEFAULT_MAX_INPUT_MB = 512
 MB = 1 << 20
 OUT_OF_MEMORY = "is too large to load (out of memory)"
 NUL_IN_PATH = "the path contains a NUL character, which no file name can hold"
-MAX_SCENE_BYTES = 1 * MB  # a scene is a page of TOML; tomllib: seconds per MiB of arrays
 _NOT_REGULAR = (
     (stat.S_ISDIR, "is a directory, not a {what}"),
     (stat.S_ISFIFO, "is a named pipe (FIFO), not a regular file: shadelab reads only files"),

@@ -12,15 +12,16 @@ from __future__ import annotations
 import numbers
 
 from app.errors import ShadelabError
-from app.scene import MAX_SIZE
-
-MAX_SAMPLES = 16  # the most any driver offers; the driver's own maximum is checked later
-REFERENCE_BYTES_PER_PIXEL = 300  # peak, rendering and comparing; measured 284 at full cover
-REFERENCE_MAX_BYTES = 6 << 30
+from app.limits import (
+    MAX_IMAGE_SIDE,
+    MAX_SAMPLES,
+    REFERENCE_BYTES_PER_PIXEL,
+    REFERENCE_MAX_BYTES,
+)
 
 
 def check_size(size) -> tuple[int, int]:
-    """(width, height) as ints, each 1..MAX_SIZE, or a ShadelabError saying what is wrong."""
+    """(width, height) as ints, each 1..MAX_IMAGE_SIDE, or a ShadelabError saying what is wrong."""
     try:
         width, height = size
     except (TypeError, ValueError):
@@ -29,8 +30,8 @@ def check_size(size) -> tuple[int, int]:
                for v in (width, height)):
         raise ShadelabError(f"size must be two whole numbers (width, height), got {size!r}")
     width, height = int(width), int(height)
-    if not (0 < width <= MAX_SIZE and 0 < height <= MAX_SIZE):
-        raise ShadelabError(f"size must be 1..{MAX_SIZE} pixels on each side, got "
+    if not (0 < width <= MAX_IMAGE_SIDE and 0 < height <= MAX_IMAGE_SIDE):
+        raise ShadelabError(f"size must be 1..{MAX_IMAGE_SIDE} pixels on each side, got "
                             f"{width}x{height}")
     return width, height
 
@@ -47,6 +48,24 @@ def check_samples(samples, engine_name: str = "gl") -> int:
         raise ShadelabError("samples need the gl engine: the NumPy reference renders no "
                             "MSAA (--samples needs --engine gl)")
     return n
+
+
+def check_request(mode, size, samples, engine_name: str, camera) -> tuple:
+    """A render request checked as the command line checks it, before anything is loaded or
+    allocated: (size or None, samples). The mode None means the scene's own."""
+    from app.engines import ENGINE_NAMES
+    from app.scene import Camera
+    from app.shading import MODE_NAMES
+
+    if engine_name not in ENGINE_NAMES:
+        raise ShadelabError(f"unknown engine {engine_name!r}; use {' or '.join(ENGINE_NAMES)}")
+    samples = check_samples(samples, engine_name)
+    size = None if size is None else check_size(size)
+    if camera is not None and not isinstance(camera, Camera):
+        raise ShadelabError(f"camera must be an app.scene.Camera, got {type(camera).__name__}")
+    if mode is not None and mode not in MODE_NAMES:
+        raise ShadelabError(f"unknown mode {mode!r}; use one of {', '.join(MODE_NAMES)}")
+    return size, samples
 
 
 def check_reference_size(size: tuple[int, int]) -> None:

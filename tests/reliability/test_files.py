@@ -15,13 +15,13 @@ import pytest
 
 from app.errors import ShadelabError
 from app.inputs import (
-    DEFAULT_MAX_INPUT_MB,
     MAX_INPUT_ENV,
     MB,
     _bounded_read,
     read_companion,
     read_input,
 )
+from app.limits import DEFAULT_MAX_INPUT_MB
 from tests.reliability.bounded import assert_clean_error, in_process, run_cli
 
 TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
@@ -184,10 +184,10 @@ def test_out_of_memory_while_loading_names_the_file(tmp_path, monkeypatch):
     def exhausted(*args, **kwargs):
         raise MemoryError()
 
-    monkeypatch.setattr("app.prepared.prepare_mesh", exhausted)
+    monkeypatch.setattr("app.prepared.with_normals", exhausted)
     for command in ("info", "render"):
         if command == "info":
-            monkeypatch.setattr("app.info.prepare_mesh", exhausted)
+            monkeypatch.setattr("app.info.with_normals", exhausted)
         result = in_process(*args_for(command, mesh, tmp_path))
         assert_clean_error(result, "tetra.obj", "out of memory")
     assert "is too large to load (out of memory)" in result.lines[0]

@@ -16,9 +16,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from app.inputs import MAX_SCENE_BYTES
+from app.limits import MAX_SCENE_BYTES
 from tests.hard_cases.fuzz import FUZZ_EXAMPLES, check, prepare_output, render_args, run_in_process
-from tests.hard_cases.test_fuzz_scenes import BASE, toml_text, write_scene
+from tests.hard_cases.scene_documents import BASE, toml_text, write_scene
 from tests.reliability.bounded import assert_clean_error, bounded, in_process
 
 pytestmark = pytest.mark.gl

@@ -22,6 +22,7 @@ from app.errors import ShadelabError
 from app.gpu.limits import DriverLimits
 from app.viewer.core import ViewerCore
 from tests.reliability.bounded import assert_clean_error, bounded, run_cli
+from tests.viewer.xsession import START_SECONDS, STEP_SECONDS, Session, start_xvfb, stop
 
 pytestmark = pytest.mark.gl
 
@@ -186,33 +187,12 @@ needs_x = pytest.mark.skipif(not (shutil.which("Xvfb") and shutil.which("xdotool
 @needs_x
 @pytest.mark.xvfb
 def test_the_window_survives_what_a_user_throws_at_it(tmp_path):
-    from tests.viewer.test_e2e import START_SECONDS, STEP_SECONDS, Session, start_xvfb, stop
-
-    class HostileSession(Session):
-        def __init__(self, display: str, folder: Path, scene: Path):
-            import sys
-
-            self.env = {**os.environ, "DISPLAY": display}
-            self.env.pop("WAYLAND_DISPLAY", None)
-            self.env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2])
-            self.shots = folder / "shots"
-            self.log = folder / "viewer.log"
-            with self.log.open("w") as log:
-                self.proc = subprocess.Popen(
-                    [sys.executable, "-m", "app", "view", str(scene), "--size", "240x160",
-                     "--screenshot-dir", str(self.shots)],
-                    cwd=folder, env=self.env, stdout=log, stderr=subprocess.STDOUT)
-            self.window = self._find_window()
-
-        def said(self, text: str) -> int:
-            return self.log.read_text(errors="replace").count(text)
-
     scene = tmp_path / "scene.toml"
     write(scene, GOOD)
     server, display = start_xvfb()
     session = None
     try:
-        session = HostileSession(display, tmp_path, scene)
+        session = Session(display, tmp_path, scene, (240, 160))
         session.wait(lambda: "Phong" in session.title(), START_SECONDS, "the first frame")
 
         # rapid S: twenty presses 2 ms apart, twenty files

@@ -1,0 +1,47 @@
+"""Rendering a scene's modes through a named engine: what the API, `shadelab render` and
+the demo's triptych share."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from app.engines import engine
+from app.frame import Frame, assert_finite
+from app.loading import load
+from app.prepared import MeshCache, PreparedScene, prepare_scene
+from app.render_options import check_reference_size, check_request
+from app.uniforms import frame_uniforms
+
+
+def render_frame(prepared: PreparedScene, mode: str | None = None, size=None, *,
+                 engine_name: str = "gl", samples: int = 0, camera=None,
+                 analysis: bool = True) -> Frame:
+    """One mode (None: the scene's own) of a prepared scene. analysis=False (GL only)
+    renders just the 8-bit image, the cheaper path PNG output uses. The request is checked
+    as the command line checks it (app/render_options.py), with the same words."""
+    size, samples = check_request(mode, size, samples, engine_name, camera)
+    mode = mode or prepared.scene.render.mode
+    uniforms = frame_uniforms(prepared, camera, size)
+    eng = engine(engine_name)
+    if engine_name == "gl":
+        return eng.render(prepared, uniforms, mode, samples=samples, analysis=analysis)
+    check_reference_size(uniforms.size)
+    return eng.render(prepared, uniforms, mode)
+
+
+def render_modes(path, modes: list[str | None], size, engine_name: str, samples: int,
+                 analysis: bool = True) -> tuple[PreparedScene, list[Frame]]:
+    """Load PATH, prepare it and render each mode (None: the scene's own). Analysis frames
+    (float colour, depth, ids) are checked finite; analysis=False renders only GL's 8-bit
+    image."""
+    cache = MeshCache()  # one command's meshes: loading and preparing share them
+    scene = load(path, cache)
+    if size is not None:
+        scene = replace(scene, render=replace(scene.render, size=tuple(size)))
+    prepared = prepare_scene(scene, cache)
+    frames = [render_frame(prepared, mode, engine_name=engine_name, samples=samples,
+                           analysis=analysis) for mode in modes]
+    for frame in frames:
+        if frame.color is not None:
+            assert_finite(frame)
+    return prepared, frames
