@@ -2,9 +2,11 @@
 
 Mesa ("MESA-LOADER: failed to open ...", "libEGL warning: ..."), GLX and GLFW write to the
 process's stderr (file descriptor 2) or raise Python warnings while a context is created. When
-creation then fails, that text would come before shadelab's one error line. `held_stderr`
-collects it; the caller puts its first line into the error message, or, when creation
-succeeds, passes the text on unchanged (nothing a driver says is lost).
+creation, or a check right after it (samples the driver lacks), then fails, that text would
+come before shadelab's one error line. `held_stderr` collects it: on failure the caller quotes
+its first line in the error message; on success `release` prints it only with SHADELAB_DEBUG
+set (the chatter of a context that works is noise, and a later error must still be the first
+line).
 """
 
 from __future__ import annotations
@@ -26,8 +28,8 @@ class Held:
         return next((line.strip() for line in self.lines if line.strip()), "")
 
     def release(self) -> None:
-        """Print what was held, as it would have been printed (after a success)."""
-        if self.lines:
+        """After a success: print what was held with SHADELAB_DEBUG set, else drop it."""
+        if self.lines and os.environ.get("SHADELAB_DEBUG"):
             try:
                 sys.stderr.write("".join(line + "\n" for line in self.lines))
                 sys.stderr.flush()

@@ -199,10 +199,14 @@ def test_a_reader_that_goes_away_ends_the_command_quietly(args, status):
     assert child.returncode == status  # 141 = 128 + SIGPIPE, what a shell reports for a C tool
 
 
-def test_what_a_driver_prints_is_held_back_and_passed_on_after_success(capfd):
+def test_what_a_driver_prints_is_held_back(capfd, monkeypatch):
     with held_stderr() as held:
         os.write(2, b"libEGL warning: something the driver says\n")
     assert capfd.readouterr().err == ""
     assert held.first() == "libEGL warning: something the driver says"
-    held.release()
+    monkeypatch.delenv("SHADELAB_DEBUG", raising=False)
+    held.release()  # a context that works: its chatter is dropped ...
+    assert capfd.readouterr().err == ""
+    monkeypatch.setenv("SHADELAB_DEBUG", "1")
+    held.release()  # ... unless asked for
     assert "libEGL warning" in capfd.readouterr().err
