@@ -15,7 +15,7 @@ MAX_LIGHTS = 8  # per kind; also the general (benchmark baseline) program's arra
 MAX_MESH_FACES = 20_000_000  # triangles in one mesh (after instancing and triangulating)
 MAX_MESH_VERTICES = 3 * MAX_MESH_FACES  # as many as a triangle soup of that size has
 MAX_MESH_COORD = 1e18  # |coordinate| in a mesh file: float32 squared lengths stay finite
-DEFAULT_MAX_INPUT_MB = 512  # input file size, MB (2^20 bytes); SHADELAB_MAX_INPUT_MB or the
+DEFAULT_MAX_INPUT_MB = 256  # input file size, MB (2^20 bytes); SHADELAB_MAX_INPUT_MB or the
 #                             commands' --max-input-mb override it (app/inputs.py)
 MAX_SCENE_BYTES = 1 << 20  # a scene file: a page of TOML; tomllib takes seconds per MiB
 MAX_SAMPLES = 16  # MSAA samples asked for; the driver's own maximum is checked too
