@@ -134,8 +134,9 @@ def read_input(spec: str | os.PathLike, what: str = "file", limit: int | None = 
 def read_companion(name: str | os.PathLike, referrer: str | os.PathLike,
                    what: str = "file") -> bytes:
     """A file another input refers to (a glTF's .bin buffer, an OBJ's .mtl), relative to the
-    referring file's folder, read under the same rules; errors name both files."""
-    path = user_path(name)
+    referring file's folder, read under the same rules; errors name both files. (No ``~``
+    expansion: a name inside a file is relative to that file, not to a user's home.)"""
+    path = Path(name)
     if not path.is_absolute():
         path = Path(referrer).parent / path
     try:
