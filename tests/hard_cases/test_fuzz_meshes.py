@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import event, given
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -25,8 +25,8 @@ from app.errors import ShadelabError
 from app.meshes import mesh_from_arrays, with_normals
 from app.meshes.mesh_data import ZERO_AREA_SINE
 from tests.hard_cases.fuzz import (
-    FUZZ_EXAMPLES,
     check,
+    hypothesis_settings,
     memory_guard,
     prepare_output,
     render_args,
@@ -35,8 +35,7 @@ from tests.hard_cases.fuzz import (
 
 pytestmark = pytest.mark.gl
 
-SETTINGS = settings(max_examples=FUZZ_EXAMPLES, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+SETTINGS = hypothesis_settings()
 SPECIAL = [math.nan, math.inf, -math.inf, 1e300, -1e300, 1e18, -1e18, 1e19, 5e-324, 1e-30, 0.0,
            -0.0, 1e6, 1e-6]
 HUGE_ROWS = 10 ** 9
