@@ -25,9 +25,9 @@ from app.limits import DEFAULT_MAX_INPUT_MB
 from tests.reliability.bounded import assert_clean_error, in_process, run_cli
 
 TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
-# A real process: Python, NumPy and trimesh imported, a small file read and refused. A
-# command that read the input (or /dev/zero) would pass this many times over.
-REFUSED_BEFORE_READING_MB = 250
+# A real process that refuses before reading peaks at 31 MiB (88 with trimesh imported); one
+# that read the 256 MB sparse file peaked at 335 MiB, and /dev/zero has no end.
+REFUSED_BEFORE_READING_MB = 150
 COMMANDS = ("info", "render", "compare", "view")
 
 
