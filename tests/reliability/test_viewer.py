@@ -12,7 +12,6 @@ import json
 import os
 import shutil
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
@@ -211,9 +210,10 @@ def test_the_window_survives_what_a_user_throws_at_it(tmp_path):
 
         # the comparison view at 1 x 1, then back
         session.select("c", "Comparison")
-        session.xdotool("windowsize", session.window, "1", "1")
-        time.sleep(1.0)  # frames at 1 x 1 (or whatever the X server allows)
-        assert session.proc.poll() is None, session.log.read_text()
+        tiny = session.resized_screenshot((1, 1))  # drawn at 1 x 1: the middle panel's pixel
+        with Image.open(tiny) as image:
+            assert image.size == (1, 1) and image.text["mode"] == "gouraud"
+            assert json.loads(image.text["viewer"])["viewports"] == [[0, 0, 1, 1]]
         shot = session.resized_screenshot((240, 160))
         assert Image.open(shot).size == (240, 160)
 
