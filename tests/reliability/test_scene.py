@@ -13,7 +13,7 @@ import tempfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from app.limits import MAX_SCENE_BYTES
@@ -158,5 +158,6 @@ def test_structurally_fuzzed_scenes_render_or_fail_cleanly(data):
         scene = write_scene(Path(folder), data)
         odd_files(Path(folder))
         out = prepare_output(Path(folder) / "out")
-        check(run_in_process(render_args(scene, out)), out,
-              data.decode("utf-8", "replace")[:300])
+        rendered = check(run_in_process(render_args(scene, out)), out,
+                         data.decode("utf-8", "replace")[:300])
+        event("rendered" if rendered else "refused")  # --hypothesis-show-statistics
