@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -169,9 +169,8 @@ def compare_main(args) -> int:
     from app.uniforms import frame_uniforms
 
     cache = MeshCache()
-    scene = load(args.path, cache)
-    if args.size is not None:
-        scene = replace(scene, render=replace(scene.render, size=tuple(args.size)))
+    scene = load(args.path, cache).with_render(size=args.size and tuple(args.size),
+                                               specular_model=args.specular_model)
     check_reference_size(scene.render.size)  # before the mesh is prepared or a pixel drawn
     out = _output_folder(args.out)
     prepared = prepare_scene(scene, cache)
