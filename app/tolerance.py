@@ -23,7 +23,10 @@ D = max_c Σ_m kd·i_md and S = max_c Σ_m ks·i_ms (the object's diffuse and sp
   least as far from the surface as the eye). Diffuse: |δ(L·N)| <= δN + δL = 3A, times D.
   Specular: the angle between R and V moves by <= 2δN + δL + δV = 6A, and
   d/dθ cos^α θ = α sin θ cos^(α-1) θ <= sqrt(α) (its maximum, at tan²θ = 1/(α-1), is
-  sqrt(α)·(1-1/α)^((α-1)/2)): <= 6A·sqrt(α)·S. For α < 1 the lobe has a cusp at R·V = 0 and
+  sqrt(α)·(1-1/α)^((α-1)/2)): <= 6A·sqrt(α)·S. Blinn-Phong's angle between N and H moves by
+  <= δN + δH with δH <= (δL + δV)/|L + V|, so within 2A + 2A < 6A while L and V are within
+  120° of each other (|L + V| >= 1); beyond, δH grows like 1/|L + V| and the bound is not a
+  proof (the highlight then lies at grazing light). For α < 1 the lobe has a cusp at R·V = 0 and
   sqrt(max(α, 1)) does not bound it there; the model's own cut-offs (L·N = 0, R·V = 0) are
   discontinuities that no tolerance covers, where GPU and reference may round apart.
 """
@@ -66,7 +69,7 @@ NAIVE_REL_PER_ALPHA = 1.2e-6
 PHONG_DIFFUSE_DIRECTION = 3 * ATTRIBUTE_ABS  # δN + δL
 PHONG_SPECULAR_ANGLE = 6 * ATTRIBUTE_ABS  # 2δN + δL + δV
 
-# Where the equation is evaluated (MODES[m].evaluated_at) -> (colour interpolated, inputs
+# Where the equation is evaluated (MODES[m].stage) -> (colour interpolated, inputs
 # interpolated): which of the error terms above apply.
 _INTERPOLATED = {"centroid": (False, False), "vertex": (True, False), "fragment": (True, True)}
 
@@ -78,7 +81,7 @@ def colour_tolerance(reference_color: np.ndarray, mode: str, alpha: np.ndarray,
     magnitude = np.abs(np.asarray(reference_color, np.float64)).max(axis=-1)
     form_rel = STABLE_REL if form == "stable" else NAIVE_REL_PER_ALPHA * alpha
     tolerance = EVAL_ABS * (1 + magnitude) + form_rel * magnitude
-    colour_interpolated, inputs_interpolated = _INTERPOLATED[MODES[mode].evaluated_at]
+    colour_interpolated, inputs_interpolated = _INTERPOLATED[MODES[mode].stage]
     if colour_interpolated:
         tolerance = tolerance + ATTRIBUTE_ABS * (1 + magnitude)
     if inputs_interpolated:
