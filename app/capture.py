@@ -7,13 +7,13 @@ import sys
 from app.errors import ShadelabError
 from app.io import check_output_path
 from app.outputs import panel_names, write_frames
+from app.render_options import check_samples
 from app.rendering import render_modes, requested_panels
 
 
 def check_render_arguments(args) -> None:
     """Refuse contradictory or missing outputs before any work (exit status 2)."""
-    if args.engine == "numpy" and args.samples:
-        raise ShadelabError("--samples needs --engine gl (the reference renders no MSAA)")
+    check_samples(args.samples, args.engine)  # before anything is loaded
     if args.output is not None and args.out_dir is not None:
         raise ShadelabError("give -o OUT (one output file) or --out-dir DIR (a folder for "
                             "many), not both")

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from app.inputs import out_of_memory_names
 from app.layout import build_layout
 from app.meshes import load_mesh, with_normals
 from app.scene import SceneObject
@@ -39,9 +40,10 @@ def info_report(path: str) -> dict:
 
 def mesh_statistics(spec: str, normals: str = SceneObject.normals,
                     crease_angle: float = SceneObject.crease_angle) -> dict:
-    loaded = load_mesh(spec)
-    mesh = with_normals(loaded, normals=normals, crease_angle=crease_angle)
-    layout = build_layout(mesh)
+    with out_of_memory_names(spec):
+        loaded = load_mesh(spec)
+        mesh = with_normals(loaded, normals=normals, crease_angle=crease_angle)
+        layout = build_layout(mesh)
     vertices, faces = len(mesh.positions), len(mesh.faces)
     positions = loaded.positions
     low, high = positions.min(axis=0), positions.max(axis=0)

@@ -6,6 +6,7 @@ Shared by every front end (the API, `shadelab render`, `compare`, the viewer).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from app.fitted_scene import fitted_scene
@@ -26,8 +27,8 @@ def load(path: str | Path | None, cache: MeshCache) -> Scene:
     if Path(text).suffix.lower() in SCENE_SUFFIXES:
         return load_scene(text)
     spec = resolve_mesh_spec(text, Path.cwd())
-    if not spec.startswith("builtin:"):
-        spec = str(Path(spec).resolve())
+    if not spec.startswith("builtin:"):  # absolute, links kept: messages name what was typed
+        spec = os.path.abspath(spec)
     obj = SceneObject(mesh=spec)  # the fitted scene's object: the dataclass defaults
     mesh, _ = cache.mesh_and_layouts(obj.mesh, obj.normals, obj.crease_angle)
     radius = float((mesh.positions ** 2).sum(axis=1).max() ** 0.5)

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.errors import ShadelabError
+from app.inputs import out_of_memory_names
 from app.layout import Layout
 from app.layout.per_mode import MeshLayouts
 from app.layout.shared import SharedLayout
@@ -58,7 +59,8 @@ class MeshCache:
 
     def load(self, spec: str) -> MeshData:
         if spec not in self.loaded:
-            self.loaded[spec] = load_mesh(spec)
+            with out_of_memory_names(spec):
+                self.loaded[spec] = load_mesh(spec)
         return self._used(self.loaded, spec)
 
     def mesh_and_layouts(self, spec: str, normals: str, crease_angle: float
@@ -67,8 +69,9 @@ class MeshCache:
         it), for one object's mesh settings."""
         key = (spec, normals, float(crease_angle))
         if key not in self.laid_out:
-            mesh = with_normals(self.load(spec), normals=normals, crease_angle=crease_angle)
-            self.laid_out[key] = (mesh, MeshLayouts(mesh))
+            with out_of_memory_names(spec):
+                mesh = with_normals(self.load(spec), normals=normals, crease_angle=crease_angle)
+                self.laid_out[key] = (mesh, MeshLayouts(mesh))
         return self._used(self.laid_out, key)
 
     def _used(self, table: dict, key):
