@@ -22,5 +22,6 @@ def load_mesh(spec: str) -> MeshData:
     from app.meshes.parts import part_summaries
 
     raw = mesh_files.read_mesh_file(spec)
-    mesh = validated(raw.positions, raw.faces, raw.normals, spec, raw.warnings)
+    # the reader's arrays are its own: MeshData may keep them rather than copy them
+    mesh = validated(raw.positions, raw.faces, raw.normals, spec, raw.warnings, copy=False)
     return replace(mesh, parts=part_summaries(raw))

@@ -10,10 +10,14 @@ import numpy as np
 
 from app.errors import ShadelabError
 from app.limits import MAX_MESH_COORD, MAX_MESH_FACES, MAX_MESH_VERTICES
-from app.meshes.normals import triangle_vectors
+from app.meshes.normals import double_areas, triangle_vector_blocks
 
 # A face is degenerate when |e1 x e2| <= this * |e1| |e2| (sin of its angle at rounding level).
 ZERO_AREA_SINE = 8 * np.finfo(np.float64).eps
+SCATTER_BLOCK = 1 << 16  # faces per block of the used-vertex scatter
+# Vertex indices: MAX_MESH_VERTICES fits 32 bits, and half the bytes of int64 is what a
+# 5M-face mesh's index arrays cost (docs/scale.md#memory-per-face).
+INDEX_TYPE = np.int32
 
 
 @dataclass(frozen=True)
@@ -21,7 +25,7 @@ class MeshData:
     """A loaded, validated triangle mesh, before welding and normal computation."""
 
     positions: np.ndarray  # (V, 3) float64, all finite
-    faces: np.ndarray  # (F, 3) int64, indices in range, every face of non-zero area
+    faces: np.ndarray  # (F, 3) int32 (INDEX_TYPE), indices in range, no zero-area face
     normals: np.ndarray | None  # (V, 3) float64 per-vertex normals from the file, or None
     name: str  # the spec it came from, for messages
     file_vertices: int  # vertex count as loaded, before anything was dropped
@@ -32,15 +36,18 @@ class MeshData:
 
 
 def mesh_from_arrays(positions, faces, normals=None, name: str = "arrays") -> MeshData:
-    """Validate raw arrays (the path every loader ends in); raises ShadelabError."""
+    """Validate raw arrays (the path every loader ends in); raises ShadelabError. The
+    MeshData holds copies: changing the arrays afterwards does not change it."""
     return validated(positions, faces, normals, name, ())
 
 
-def validated(positions, faces, normals, name: str, warnings) -> MeshData:
-    """MeshData from raw arrays and the loader's warnings, or a ShadelabError naming `name`."""
+def validated(positions, faces, normals, name: str, warnings, copy: bool = True) -> MeshData:
+    """MeshData from raw arrays and the loader's warnings, or a ShadelabError naming `name`.
+    copy=False lets MeshData keep arrays that already have its dtypes (a reader's own
+    arrays, which nothing else holds)."""
     warnings = list(warnings)
-    positions = _positions(positions, name)
-    faces = _faces(faces, len(positions), name)
+    positions = _positions(positions, name, copy)
+    faces = _faces(faces, len(positions), name, copy)
     normals = _file_normals(normals, positions.shape, warnings)
     file_vertices, file_faces = len(positions), len(faces)
     solid = _nonzero_area(positions, faces)
@@ -52,9 +59,10 @@ def validated(positions, faces, normals, name: str, warnings) -> MeshData:
         faces = faces[solid]
         warnings.append(f"dropped {dropped} zero-area triangles of {file_faces}")
     used = np.zeros(len(positions), dtype=bool)
-    used[faces] = True
+    for lo in range(0, len(faces), SCATTER_BLOCK):  # blocks: the index casts stay small
+        used[faces[lo:lo + SCATTER_BLOCK]] = True
     if not used.all():  # drop vertices no face refers to (keeping their order)
-        new_index = np.cumsum(used) - 1
+        new_index = (np.cumsum(used) - 1).astype(INDEX_TYPE)
         faces, positions = np.take(new_index, faces), positions[used]
         normals = None if normals is None else normals[used]
     return MeshData(positions, faces, normals, name, file_vertices, file_faces, dropped,
@@ -78,21 +86,21 @@ def _numeric(values, what: str, name: str) -> np.ndarray:
     return array
 
 
-def _positions(values, name: str) -> np.ndarray:
-    positions = _numeric(values, "vertex positions", name).astype(np.float64)
-    bad = ~np.isfinite(positions).all(axis=1)
-    if bad.any():
+def _positions(values, name: str, copy: bool) -> np.ndarray:
+    positions = _numeric(values, "vertex positions", name).astype(np.float64, copy=copy)
+    if not np.isfinite(positions).all():  # (the whole array first: all(axis=1) is slow)
+        bad = ~np.isfinite(positions).all(axis=1)
         raise ShadelabError(f"{int(bad.sum())} of {len(positions)} vertices have non-finite "
                             f"coordinates (NaN or infinity), the first is vertex "
                             f"{int(np.argmax(bad))}", name)
-    largest = float(np.abs(positions).max())
+    largest = max(float(positions.max()), -float(positions.min()))  # no |positions| copy
     if largest > MAX_MESH_COORD:
         raise ShadelabError(f"a coordinate is {largest:.3g}; shadelab accepts at most "
                             f"{MAX_MESH_COORD:.0e} in magnitude", name)
     return positions
 
 
-def _faces(values, vertex_count: int, name: str) -> np.ndarray:
+def _faces(values, vertex_count: int, name: str, copy: bool) -> np.ndarray:
     faces = _numeric(values, "faces", name)
     if faces.dtype.kind == "f":
         if not (np.isfinite(faces).all() and (faces == np.round(faces)).all()):
@@ -102,7 +110,7 @@ def _faces(values, vertex_count: int, name: str) -> np.ndarray:
         outside = int(((faces < 0) | (faces >= vertex_count)).any(axis=1).sum())
         raise ShadelabError(f"{outside} faces refer to vertices outside 0..{vertex_count - 1} "
                             f"(indices run from {low:g} to {high:g})", name)
-    return faces.astype(np.int64)
+    return faces.astype(INDEX_TYPE, copy=copy)
 
 
 def _file_normals(values, shape, warnings: list[str]) -> np.ndarray | None:
@@ -118,6 +126,8 @@ def _file_normals(values, shape, warnings: list[str]) -> np.ndarray | None:
 
 def _nonzero_area(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """Faces whose area is non-zero beyond rounding: |e1 x e2| > ZERO_AREA_SINE |e1| |e2|."""
-    cross, aa, bb, _ = triangle_vectors(positions, faces)
-    double_area = np.sqrt(np.einsum("ij,ij->i", cross, cross))
-    return (double_area > ZERO_AREA_SINE * np.sqrt(aa * bb)) & (double_area > 0)
+    solid = np.empty(len(faces), dtype=bool)
+    for block, cross, (aa, bb, _) in triangle_vector_blocks(positions, faces):
+        double_area = double_areas(cross)
+        solid[block] = (double_area > ZERO_AREA_SINE * np.sqrt(aa * bb)) & (double_area > 0)
+    return solid

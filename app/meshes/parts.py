@@ -65,8 +65,9 @@ class RawMesh:
 
     @property
     def faces(self) -> np.ndarray:
-        if len(self.parts) == 1:
-            return np.asarray(self.parts[0].faces, np.int64)
+        if len(self.parts) == 1:  # the reader's own index type (validation narrows it)
+            faces = np.asarray(self.parts[0].faces)
+            return faces if faces.dtype.kind in "iu" else faces.astype(np.int64)
         offsets = np.cumsum([0] + [len(part.positions) for part in self.parts[:-1]])
         return np.concatenate([np.asarray(part.faces, np.int64) + offset
                                for part, offset in zip(self.parts, offsets, strict=True)])

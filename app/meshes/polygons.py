@@ -43,18 +43,21 @@ def triangulate_faces(positions: np.ndarray, polygons) -> np.ndarray:
         lengths = np.fromiter(map(len, polygons), dtype=np.int64, count=len(polygons))
         sizes = np.unique(lengths)
     triangles = []
+    index_type = np.int32 if len(positions) < 2**31 else np.int64
     for k in sizes:  # one vectorised batch per polygon size
-        face_ids = np.arange(len(polygons)) if uniform else np.flatnonzero(lengths == k)
+        # (uniform: the batch is the polygons themselves; arange only when it names one)
+        face_ids = _Identity() if uniform else np.flatnonzero(lengths == k)
         if k < 3:
             raise PolygonError(int(face_ids[0]), f"a face has {k} corners (at least 3 needed)")
         if uniform:
-            batch = polygons.astype(np.int64, copy=False)
+            batch = polygons if polygons.dtype.kind in "iu" else polygons.astype(np.int64)
         else:  # ragged input: one step per face of this size, as the reader that made it did
             batch = np.array([polygons[i] for i in face_ids], dtype=np.int64).reshape(-1, k)
-        outside = ((batch < 0) | (batch >= len(positions))).any(axis=1)
-        if outside.any():
+        if len(batch) and (batch.min() < 0 or batch.max() >= len(positions)):
+            outside = ((batch < 0) | (batch >= len(positions))).any(axis=1)
             raise PolygonError(int(face_ids[np.argmax(outside)]),
                                f"a face refers to a vertex outside 0..{len(positions) - 1}")
+        batch = batch.astype(index_type, copy=False)  # in range, so the values fit
         if k == 3:  # triangles as they are
             triangles.append(batch)
             continue
@@ -64,7 +67,16 @@ def triangulate_faces(positions: np.ndarray, polygons) -> np.ndarray:
             raise PolygonError(int(face_ids[exc.index]), str(exc)) from None
         rows = np.arange(len(batch))[:, None, None]
         triangles.append(batch[rows, local].reshape(-1, 3))
-    return np.concatenate(triangles) if triangles else np.zeros((0, 3), dtype=np.int64)
+    if len(triangles) == 1:
+        return triangles[0]
+    return np.concatenate(triangles) if triangles else np.zeros((0, 3), dtype=index_type)
+
+
+class _Identity:
+    """face_ids of a uniform batch: position i is face i (no 5M-entry arange to look one up)."""
+
+    def __getitem__(self, index):
+        return index
 
 
 def triangulate_polygons(corner_positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

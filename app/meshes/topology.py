@@ -5,6 +5,9 @@ A corner is one (face, slot) pair: corner c = 3 * face + slot. With crease split
 is the fan of corners around one welded vertex that are joined across edges whose dihedral
 angle is at most the crease angle; each group becomes one output vertex. Edges shared by
 three or more faces, boundary edges and edges between inconsistently wound faces join nothing.
+
+Costs are linear in the corners apart from one int64 sort (the edge keys); elementwise work
+runs in blocks of BLOCK corners so that its temporaries stay in cache (docs/scale.md#preparation).
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ import numpy as np
 # Unit face normals carry a few ulps of rounding, so coplanar faces can differ by ~1e-15 rad;
 # this keeps crease_angle=0 from splitting them while being far below any visible angle.
 ANGLE_TOLERANCE = 1e-9  # radians
+BLOCK = 1 << 16  # corners (or edge pairs) per block of elementwise work
+PACKED_BITS = 63  # bits of a non-negative int64 sort key (tests lower it to force collisions)
 
 
 def weld_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -50,72 +55,121 @@ def _may_repeat(rows: np.ndarray) -> bool:
     return bool((hashed[1:] == hashed[:-1]).any())
 
 
+def next_vertices(faces: np.ndarray) -> np.ndarray:
+    """(3F,) the vertex of the next corner of each corner's face (slot 0 -> 1 -> 2 -> 0)."""
+    end = np.empty_like(faces)  # slices copy far faster than fancy indexing with [1, 2, 0]
+    end[:, :2] = faces[:, 1:]
+    end[:, 2] = faces[:, 0]
+    return end.ravel()
+
+
 def edge_pairs(faces: np.ndarray, vertex_count: int):
     """Directed edges grouped by undirected edge.
 
     Edge c runs from corner c's vertex to the next corner's. Returns (first, second) edge
     ids of every edge shared by exactly two faces in opposite directions (consistently
-    wound), and whether every edge is shared by exactly two faces (watertight).
+    wound), first < second, in no particular order; and whether every edge is shared by
+    exactly two faces (watertight).
     """
-    start = faces.ravel()
-    end = np.empty_like(faces)  # the next corner's vertex; slices copy far faster than
-    end[:, :2] = faces[:, 1:]  # fancy indexing with [1, 2, 0]
-    end[:, 2] = faces[:, 0]
-    end = end.ravel()
-    key = np.minimum(start, end) * vertex_count + np.maximum(start, end)
-    order, ordered = _sorted_with_order(key, vertex_count**2)
-    same = ordered[1:] == ordered[:-1]  # same[i]: sorted edges i and i+1 are one edge
-    watertight = len(key) % 2 == 0 and bool(same[0::2].all()) and not same[1::2].any()
+    order, same, backward = sorted_edges(faces.ravel(), next_vertices(faces), vertex_count)
+    watertight = len(order) % 2 == 0 and bool(same[0::2].all()) and not same[1::2].any()
     if watertight:  # every edge a pair, so pairs are sorted positions (0, 1), (2, 3), ...
-        first, second = order[0::2], order[1::2]
+        at = slice(0, None, 2)
+        after = slice(1, None, 2)
     else:
         alone = np.ones(len(same) + 2, dtype=bool)  # a pair: same here, not before or after
         alone[1:-1] = ~same
-        pair_start = np.flatnonzero(same & alone[:-2] & alone[2:])
-        first, second = order[pair_start], order[pair_start + 1]
-    opposite = np.take(start, first) == np.take(end, second)
-    if opposite.all():
-        return first, second, watertight
-    return first[opposite], second[opposite], watertight
+        at = np.flatnonzero(same & alone[:-2] & alone[2:])
+        after = at + 1
+    opposite = backward[at] != backward[after]  # one runs a->b, the other b->a
+    a, b = order[at], order[after]
+    if not opposite.all():
+        a, b = a[opposite], b[opposite]
+    return np.minimum(a, b), np.maximum(a, b), watertight
 
 
-def _sorted_with_order(key: np.ndarray, key_limit: int) -> tuple[np.ndarray, np.ndarray]:
-    """(stable sorting order, sorted keys) of non-negative keys below key_limit.
+def sorted_edges(start: np.ndarray, end: np.ndarray, vertex_count: int):
+    """The directed edges start -> end sorted by undirected edge: (order, same, backward).
 
-    A plain sort of int64 is several times faster than argsort, so the index is packed under
-    the key. Where key and index need more than 63 bits, the keys are first partitioned by
-    their top bits (a stable 8-bit radix pass, linear time) into 2**k buckets whose keys then
-    fit; buckets are sorted one by one and laid end to end. The result is the same as a
-    stable argsort's in every case."""
-    index_bits = max(int(len(key) - 1).bit_length(), 1)
-    key_bits = max(int(key_limit - 1).bit_length(), 1)
-    spill = key_bits + index_bits - 63
-    if spill <= 0:
-        return _packed_sort(key, index_bits)
-    if spill > 8:  # beyond any mesh shadelab accepts; kept correct all the same
-        order = np.argsort(key, kind="stable")
-        return order, key[order]
-    low_bits = key_bits - spill
-    bucket = (key >> low_bits).astype(np.uint8)
-    by_bucket = np.argsort(bucket, kind="stable")  # radix sort for 8-bit keys: linear
-    bounds = np.searchsorted(bucket[by_bucket], np.arange((1 << spill) + 1), side="left")
-    order, ordered = np.empty_like(by_bucket), np.empty_like(key)
-    for b in range(1 << spill):  # a few buckets, not a loop over edges
-        lo, hi = bounds[b], bounds[b + 1]
-        if lo == hi:
-            continue
-        members = by_bucket[lo:hi]  # ascending: the radix pass is stable
-        local_order, local_sorted = _packed_sort(np.take(key, members) & ((1 << low_bits) - 1),
-                                                 max(int(hi - lo - 1).bit_length(), 1))
-        order[lo:hi] = np.take(members, local_order)
-        ordered[lo:hi] = local_sorted | (np.int64(b) << low_bits)
-    return order, ordered
+    order lists the edge ids so that each undirected edge's directed edges are consecutive;
+    same[i] says sorted edges i and i + 1 are one undirected edge; backward[i] that sorted
+    edge i runs from its larger vertex to its smaller. (Within an undirected edge the forward
+    edges come first, each direction in ascending id; the undirected edges come in no
+    particular order.)
 
-
-def _packed_sort(key: np.ndarray, index_bits: int) -> tuple[np.ndarray, np.ndarray]:
-    packed = (key << index_bits) | np.arange(len(key), dtype=np.int64)
+    One int64 sort of packed keys (smaller vertex, larger vertex, direction, edge id). Where
+    they need more than 63 bits (above ~370k vertices), only the low bits of the larger vertex
+    are packed; edges whose packed keys then collide (the smaller vertex equal, the larger
+    equal in its low bits: rare) are told apart by the high bits, their runs re-sorted."""
+    count = len(start)
+    index_bits = max(int(count - 1).bit_length(), 1) + 1  # the edge id, then the direction
+    vertex_bits = max(int(vertex_count - 1).bit_length(), 1)
+    low_bits = min(vertex_bits, PACKED_BITS - index_bits - vertex_bits)
+    if low_bits < 0:  # not reachable within app.limits (at most 53 bits are needed)
+        raise ValueError(f"{count} edges of {vertex_count} vertices do not fit a sort key")
+    hashed = low_bits < vertex_bits
+    packed = np.empty(count, dtype=np.int64)
+    high = np.empty(count, np.min_scalar_type(vertex_count >> low_bits)) if hashed else None
+    for lo in range(0, count, BLOCK):  # keys built in cache-sized blocks
+        hi = min(lo + BLOCK, count)
+        a = start[lo:hi].astype(np.int64)
+        b = end[lo:hi].astype(np.int64)
+        small, large = np.minimum(a, b), np.maximum(a, b)
+        if hashed:
+            high[lo:hi] = large >> low_bits
+            large &= (1 << low_bits) - 1
+        small <<= low_bits
+        small |= large
+        small <<= 1
+        small |= a > b
+        small <<= index_bits - 1
+        small |= np.arange(lo, hi, dtype=np.int64)
+        packed[lo:hi] = small
     packed.sort()
-    return packed & ((1 << index_bits) - 1), packed >> index_bits
+    same = np.empty(max(count - 1, 0), dtype=bool)
+    backward = np.empty(count, dtype=bool)
+    for lo in range(0, count, BLOCK):
+        hi = min(lo + BLOCK, count)
+        key = packed[lo:hi + 1] >> (index_bits - 1)  # one past the block, for `same`
+        backward[lo:hi] = (key[:hi - lo] & 1).astype(bool)
+        key >>= 1
+        same[lo:hi - (hi == count)] = key[1:] == key[:-1]
+    packed &= (1 << (index_bits - 1)) - 1
+    order = packed  # the edge ids, in place
+    if hashed:
+        sorted_high = np.take(high, order)
+        differ = sorted_high[1:] != sorted_high[:-1]
+        if (same & differ).any():
+            _resort_collisions(order, backward, sorted_high, same, differ)
+            differ = sorted_high[1:] != sorted_high[:-1]
+        same &= ~differ
+    return order, same, backward
+
+
+def _resort_collisions(order, backward, sorted_high, same, differ) -> None:
+    """Re-sort (in place, stably, by the high bits) the runs of equal packed keys that hold
+    more than one undirected edge, so that each edge's members become consecutive. Work in
+    proportion to those runs: each is found by stepping out from a collision to its ends."""
+    collision = np.flatnonzero(same & differ)
+    left, right = collision, collision + 1  # sorted edges left..right share a packed key
+    while True:
+        grow = same[np.maximum(left - 1, 0)] & (left > 0)
+        if not grow.any():
+            break
+        left = left - grow
+    while True:
+        grow = same[np.minimum(right, len(same) - 1)] & (right < len(same))
+        if not grow.any():
+            break
+        right = right + grow
+    left, first = np.unique(left, return_index=True)  # one entry per run
+    right = right[first]
+    length = right - left + 1
+    run = np.repeat(left, length)
+    members = run + (np.arange(len(run)) - np.repeat(np.cumsum(length) - length, length))
+    resorted = members[np.lexsort((sorted_high[members], run))]  # stable: ids stay ascending
+    for values in (order, backward, sorted_high):
+        values[members] = values[resorted]
 
 
 def crease_groups(faces, face_normals, crease_angle, vertex_count):
@@ -132,29 +186,53 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count):
         return unsplit
     # angle <= crease  <=>  chord |n1 - n2| <= 2 sin(crease / 2) for unit normals; the chord
     # (unlike the dot product) is accurate for nearly parallel normals
-    face_a, face_b = first // 3, second // 3
-    chord_squared = np.zeros(len(first))
-    for axis in range(3):  # 1-D gathers from contiguous columns: faster than (n, 3) rows
-        column = np.ascontiguousarray(face_normals[:, axis])
-        difference = np.take(column, face_a)
-        difference -= np.take(column, face_b)
-        difference *= difference
-        chord_squared += difference
     limit = 2 * np.sin(min(np.radians(crease_angle) + ANGLE_TOLERANCE, np.pi) / 2)
-    joined = chord_squared <= limit**2
+    joined = _within_chord(first, second, face_normals, limit**2)
     if not joined.all():
         first, second = first[joined], second[joined]
     # Across edge `first` (a->b) the corner at a continues as the corner at a in the other
     # face, next(second); likewise the corner at b, next(first), continues as `second`. This
     # rotation about each vertex is one-to-one, so the fans are its paths and cycles.
-    successor = np.arange(faces.size)
-    successor[first] = _next_corner(second)
-    successor[second] = _next_corner(first)
+    successor = _rotation(first, second, faces.size)
     valence = np.bincount(corner_vertex, minlength=vertex_count)
     several = ~_one_fan_vertices(successor, corner_vertex, valence)
     if not several.any():  # every vertex is one closed fan (a smooth closed mesh): no split
         return unsplit
     return _split_fans(successor, corner_vertex, valence, several, watertight)
+
+
+def _within_chord(first, second, face_normals, limit_squared) -> np.ndarray:
+    """Whether the unit normals of each pair's two faces are within the chord limit:
+    |n_a - n_b|^2 summed axis by axis (x, then y, then z), in blocks of pairs."""
+    columns = [np.ascontiguousarray(face_normals[:, axis]) for axis in range(3)]
+    joined = np.empty(len(first), dtype=bool)
+    for lo in range(0, len(first), BLOCK):
+        hi = min(lo + BLOCK, len(first))
+        face_a, face_b = first[lo:hi] // 3, second[lo:hi] // 3
+        chord_squared = None
+        for column in columns:  # 1-D gathers from contiguous columns: faster than rows
+            difference = np.take(column, face_a)
+            difference -= np.take(column, face_b)
+            difference *= difference
+            chord_squared = difference if chord_squared is None else chord_squared + difference
+        joined[lo:hi] = chord_squared <= limit_squared
+    return joined
+
+
+def _rotation(first, second, corner_count: int) -> np.ndarray:
+    """(3F,) successor of each corner in the rotation about its vertex (itself where its edge
+    joins nothing): successor[first] = next(second), successor[second] = next(first)."""
+    index_type = np.int32 if corner_count < 2**31 else np.int64
+    if 2 * len(first) == corner_count:  # every corner is written below
+        successor = np.empty(corner_count, dtype=index_type)
+    else:
+        successor = np.arange(corner_count, dtype=index_type)
+    for lo in range(0, len(first), BLOCK):
+        hi = min(lo + BLOCK, len(first))
+        a, b = first[lo:hi], second[lo:hi]
+        successor[a] = _next_corner(b)
+        successor[b] = _next_corner(a)
+    return successor
 
 
 def _next_corner(corner: np.ndarray) -> np.ndarray:
@@ -172,10 +250,11 @@ def _one_fan_vertices(successor, corner_vertex, valence):
     one corner of every vertex at once: first back at the start after `valence` steps."""
     vertex_count = len(valence)
     start = np.empty(vertex_count, dtype=np.int64)
-    start[corner_vertex] = np.arange(len(corner_vertex))  # any one corner per vertex
+    for lo in range(0, len(corner_vertex), BLOCK):  # any one corner per vertex
+        start[corner_vertex[lo:lo + BLOCK]] = np.arange(lo, min(lo + BLOCK, len(corner_vertex)))
     one_fan = np.zeros(vertex_count, dtype=bool)
     returned = valence > WALK_LIMIT  # those are left to the general search
-    current = start.copy()
+    current = start
     for step in range(1, min(int(valence.max()), WALK_LIMIT) + 1):
         current = np.take(successor, current)
         back = current == start
@@ -203,7 +282,7 @@ def _split_fans(successor, corner_vertex, valence, several, watertight):
     primary = np.zeros(len(roots), dtype=bool)
     primary[np.unique(root_vertex, return_index=True)[1]] = True  # smallest root per vertex
     root_group = np.where(primary, root_vertex, vertex_count + np.cumsum(~primary) - 1)
-    group = corner_vertex.copy()
+    group = corner_vertex.astype(np.int64)
     group[subset] = np.take(root_group, np.searchsorted(roots, label))
     added = root_vertex[~primary]
     return (group, vertex_count + len(added), watertight,

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import ShadelabError
-from app.meshes.mesh_data import MeshData
+from app.meshes.mesh_data import INDEX_TYPE, MeshData
 from app.meshes.normals import corner_weights, face_geometry, group_normals, unit_rows
 from app.meshes.topology import crease_groups, edge_pairs, weld_rows
 from app.scene import NORMAL_SOURCES, SceneObject
@@ -21,7 +21,7 @@ class MeshWithNormals:
 
     positions: np.ndarray  # (V, 3) float64, relative to `center`
     normals: np.ndarray  # (V, 3) float64, unit length
-    faces: np.ndarray  # (F, 3) int64
+    faces: np.ndarray  # (F, 3) int32 (INDEX_TYPE)
     center: np.ndarray  # (3,) float64 bounding-box centre in the file's coordinates
     normal_source: str  # what was used: "file" | "angle" | "area" | "uniform"
     welded_vertices: int  # vertex count after welding by position
@@ -87,7 +87,10 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float) -> MeshWith
             warnings.append(f"{cancelled} vertex normals cancelled out (opposing faces): "
                             "they use the normal of their first face")
         if file_valid is None or not file_valid.any():
-            positions = np.take(welded_positions, group_vertex, axis=0)
+            if group_count == len(welded_positions):  # no split: the welded vertices as they are
+                positions = welded_positions
+            else:
+                positions = np.take(welded_positions, group_vertex, axis=0)
             vertex_normals, faces = group_normal, group.reshape(-1, 3)
             source, splits = weighting, group_count - len(welded_first)
         else:  # some file normals valid: those corners keep them, the rest are computed
@@ -95,8 +98,11 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float) -> MeshWith
                 mesh, file_unit, file_valid, welded_positions, group, group_vertex, group_normal)
             source = "file"
 
-    low, high = positions.min(axis=0), positions.max(axis=0)
+    # column by column: min(axis=0) over (V, 3) rows is several times slower
+    low = np.array([positions[:, axis].min() for axis in range(3)])
+    high = np.array([positions[:, axis].max() for axis in range(3)])
     center = (low + high) / 2
+    faces = faces.astype(INDEX_TYPE, copy=False)
     return MeshWithNormals(positions - center, vertex_normals, faces, center, source,
                         len(welded_first), int(splits), bool(watertight), mesh, tuple(warnings))
 

@@ -128,7 +128,7 @@ def assert_valid(mesh) -> None:
     positions, faces = mesh.positions, mesh.faces
     assert positions.dtype == np.float64 and positions.ndim == 2 and positions.shape[1] == 3
     assert np.isfinite(positions).all()
-    assert faces.dtype == np.int64 and faces.shape[1] == 3 and len(faces) > 0
+    assert faces.dtype == np.int32 and faces.shape[1] == 3 and len(faces) > 0
     assert faces.min() >= 0 and faces.max() < len(positions)
     corners = positions[faces]
     e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]

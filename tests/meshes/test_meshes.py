@@ -21,9 +21,9 @@ def areas(positions, faces):
 
 # --- mesh_from_arrays ----------------------------------------------------------------------
 
-def test_valid_arrays_pass_through_as_float64_and_int64():
+def test_valid_arrays_pass_through_as_float64_and_int32():
     mesh = mesh_from_arrays(SQUARE.astype(np.float32), SQUARE_FACES.astype(np.uint16), name="sq")
-    assert mesh.positions.dtype == np.float64 and mesh.faces.dtype == np.int64
+    assert mesh.positions.dtype == np.float64 and mesh.faces.dtype == np.int32
     np.testing.assert_array_equal(mesh.faces, SQUARE_FACES)
     assert (mesh.file_vertices, mesh.file_faces, mesh.dropped_faces) == (4, 2, 0)
     assert mesh.normals is None and mesh.warnings == () and mesh.name == "sq"

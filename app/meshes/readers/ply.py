@@ -431,7 +431,10 @@ def _ascii_typed(values: np.ndarray, code: str, where: str) -> np.ndarray:
 def _columns(element: dict, names: tuple[str, str, str], where: str):
     if not all(name in element and not isinstance(element[name], tuple) for name in names):
         return None
-    return np.stack([np.asarray(element[name], dtype=np.float64) for name in names], axis=1)
+    columns = np.empty((element["_count"], 3))
+    for axis, name in enumerate(names):  # converted as they are copied: one pass, no stack
+        columns[:, axis] = element[name]
+    return columns
 
 
 def _face_lists(face: dict):
@@ -449,7 +452,9 @@ def _triangles(positions: np.ndarray, counts: np.ndarray, flat: np.ndarray) -> n
     if flat.dtype.kind == "f":
         if not (np.isfinite(flat).all() and (flat == np.round(flat)).all()):
             raise FormatError("face indices are not whole numbers")
-    flat = flat.astype(np.int64)
+        flat = flat.astype(np.int64)
+    else:  # native byte order; the triangulation narrows them to int32 once range-checked
+        flat = flat.astype(flat.dtype.newbyteorder("="), copy=False)
     if len(counts) and (counts == counts[0]).all():
         return triangulate_faces(positions, flat.reshape(len(counts), int(counts[0])))
     bounds = np.cumsum(counts)
