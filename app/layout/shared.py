@@ -8,7 +8,7 @@ order, so gl_PrimitiveID is the prepared triangle index in both layouts (docs/bu
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -29,20 +29,39 @@ class SharedLayout(BufferArrays):
     position: np.ndarray  # (V, 3) float32, model space (recentred)
     normal: np.ndarray  # (V, 3) float32, smooth unit normal
     indices: np.ndarray  # (F, 3) uint32, the prepared triangles as they are
+    # (V, components) float32: the attributes interleaved, the fields above views of it, so
+    # the VBO is uploaded from it with no copy (None: interleaved() stacks the fields)
+    buffer: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     attributes = VERTEX_ATTRIBUTES
     has_face_slot = False
 
+    def interleaved(self) -> np.ndarray:
+        return super().interleaved() if self.buffer is None else self.buffer
+
 
 def build_shared_layout(mesh: MeshWithNormals) -> SharedLayout:
+    """The mesh's vertices in float32, interleaved, and its triangles as uint32 (a view of
+    the prepared int32 faces where they are that: no copy; docs/scale.md#memory-per-face)."""
     if len(mesh.positions) + len(mesh.faces) > np.iinfo(np.int32).max:
         from app.errors import ShadelabError
 
         raise ShadelabError(f"too large for 32-bit indices: {len(mesh.positions)} vertices, "
                             f"{len(mesh.faces)} faces", mesh.source.name)
-    return SharedLayout(position=mesh.positions.astype(np.float32),
-                        normal=mesh.normals.astype(np.float32),
-                        indices=mesh.faces.astype(np.uint32))
+    sources = {"in_position": mesh.positions, "in_normal": mesh.normals}
+    buffer = np.empty((len(mesh.positions), sum(n for _, n, _ in VERTEX_ATTRIBUTES)),
+                      dtype=np.float32)
+    views, column = {}, 0
+    for name, components, _ in VERTEX_ATTRIBUTES:
+        view = views[name.removeprefix("in_")] = buffer[:, column:column + components]
+        view[...] = sources[name]  # rounds float64 to nearest float32, as astype does
+        column += components
+    faces = mesh.faces
+    if faces.dtype == np.int32 and faces.flags.c_contiguous:  # non-negative: same bits
+        indices = faces.view(np.uint32)
+    else:
+        indices = faces.astype(np.uint32)
+    return SharedLayout(**views, indices=indices, buffer=buffer)
 
 
 def normals_never_vanish(layout: SharedLayout) -> bool:

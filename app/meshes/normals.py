@@ -72,40 +72,100 @@ def face_geometry(positions: np.ndarray, faces: np.ndarray):
         length = double_areas(cross)
         double_area[block] = length
         cross /= np.where(length > 0, length, 1.0)[:, None]
-        # all pairs of a triangle's edges have the same |cross|, so arctan2(|cross|, dot)
-        # gives each angle (accurate for any shape); dots a.b at corner 0 and (-a).(b - a)
-        # at corner 1; the third is what remains of pi (to a few ulps of pi)
-        corner = angles[block]
-        corner[:, 0] = np.arctan2(length, ab)
-        corner[:, 1] = np.arctan2(length, aa - ab)
-        corner[:, 2] = np.maximum(np.pi - corner[:, 0] - corner[:, 1], 0.0)
+        angles[block] = _corner_angles(length, aa, ab)
     return normals, double_area, angles
 
 
-def corner_weights(weighting: str, double_area: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """(F, 3) weight of each corner's face normal in its vertex normal."""
+def _corner_angles(double_area, aa, ab) -> np.ndarray:
+    # all pairs of a triangle's edges have the same |cross|, so arctan2(|cross|, dot) gives
+    # each angle (accurate for any shape); dots a.b at corner 0 and (-a).(b - a) at corner 1;
+    # the third is what remains of pi (to a few ulps of pi)
+    angles = np.empty((len(double_area), 3))
+    angles[:, 0] = np.arctan2(double_area, ab)
+    angles[:, 1] = np.arctan2(double_area, aa - ab)
+    angles[:, 2] = np.maximum(np.pi - angles[:, 0] - angles[:, 1], 0.0)
+    return angles
+
+
+def corner_weights(weighting: str, double_area: np.ndarray, angles: np.ndarray | None):
+    """(F, 3) weight of each corner's face normal in its vertex normal (angles: only needed
+    for "angle")."""
     if weighting == "angle":
         return angles
     if weighting == "area":
         return np.repeat(double_area[:, None] / 2, 3, axis=1)
-    return np.ones_like(angles)  # "uniform": Gouraud's plain average of unit face normals
+    return np.ones((len(double_area), 3))  # "uniform": Gouraud's plain average of unit normals
 
 
-def group_normals(group, group_count, face_normals, weights):
-    """Weighted average of face normals per group; a cancelled sum falls back to the face
-    normal of the group's first corner (finite, never NaN)."""
-    group = np.asarray(group, dtype=np.intp).ravel()  # bincount would cast it on every call
-    product = np.empty(weights.shape)  # one axis of weight * face normal at a time
-    summed = np.empty((group_count, 3))
-    for axis in range(3):
-        np.multiply(weights, face_normals[:, axis:axis + 1], out=product)
-        summed[:, axis] = np.bincount(group, weights=product.ravel(), minlength=group_count)
-    del product
-    total = np.bincount(group, weights=weights.ravel(), minlength=group_count)
+def vertex_sums(positions: np.ndarray, faces: np.ndarray, weighting: str):
+    """One pass over the faces, block by block: (unit face normals (F, 3), the weighted sum
+    of face normals over each vertex's corners (3, V), the total weight per vertex (V,)).
+
+    The face normals are column-major (each axis contiguous, for the crease test's
+    gathers). The sums add each vertex's corners in corner order starting from zero, as
+    np.bincount over the corners does: they are, bit for bit, the group sums of
+    group_normals for a vertex whose corners are one group. Corner angles and areas are
+    used block by block and never held for the whole mesh."""
+    vertex_count = len(positions)
+    normals = np.empty((3, len(faces))).T  # (F, 3), column-major
+    summed = np.zeros((3, vertex_count))
+    total = np.zeros(vertex_count)
+    for block, cross, (aa, _, ab) in triangle_vector_blocks(positions, faces):
+        length = double_areas(cross)  # (on the C-ordered scratch rows, as face_geometry)
+        cross /= np.where(length > 0, length, 1.0)[:, None]
+        normals[block] = cross
+        angles = _corner_angles(length, aa, ab) if weighting == "angle" else None
+        weights = corner_weights(weighting, length, angles)
+        corner_vertex = faces[block].astype(np.intp).ravel()
+        for axis in range(3):
+            np.add.at(summed[axis], corner_vertex, (weights * cross[:, axis:axis + 1]).ravel())
+        np.add.at(total, corner_vertex, weights.ravel())
+    return normals, summed, total
+
+
+def group_normals(group, group_count, positions, faces, weighting, face_normals,
+                  vertex_summed, vertex_total):
+    """Weighted average of face normals per crease group, from vertex_sums' per-vertex sums;
+    a cancelled sum falls back to the face normal of the group's first corner (finite,
+    never NaN), and the count of those is returned with the unit normals.
+
+    A vertex whose corners are all in its own group keeps its sum; the groups of split
+    vertices are summed again over those vertices' corners only (in corner order, their
+    faces' weights recomputed exactly). Every group's sum is thus its corners' weighted face
+    normals added in corner order from zero, as np.bincount over all corners would add them."""
+    corner_vertex = faces.ravel()
+    vertex_count = len(vertex_total)
+    moved = group != corner_vertex
+    if not moved.any():  # every vertex one group: its sum as it is
+        summed, total = vertex_summed, vertex_total
+    else:
+        summed = np.zeros((3, group_count))
+        summed[:, :vertex_count] = vertex_summed
+        total = np.zeros(group_count)
+        total[:vertex_count] = vertex_total
+        split = np.zeros(vertex_count, dtype=bool)
+        split[corner_vertex[moved]] = True
+        corners = np.flatnonzero(split[corner_vertex])  # all their corners, ascending
+        groups = np.asarray(group[corners], dtype=np.intp)
+        summed[:, groups] = 0.0
+        total[groups] = 0.0
+        own_faces, row = np.unique(corners // 3, return_inverse=True)
+        normals, double_area, angles = face_geometry(positions, faces[own_faces])
+        weights = corner_weights(weighting, double_area, angles)[row, corners % 3]
+        for axis in range(3):
+            np.add.at(summed[axis], groups, weights * normals[row, axis])
+        np.add.at(total, groups, weights)
+    return _unit_sums(np.ascontiguousarray(summed.T), total, group, face_normals)
+
+
+def _unit_sums(summed, total, group, face_normals):
+    """Normalise (G, 3) C-ordered sums in place; cancelled ones take their group's first
+    corner's face normal."""
     # sums of unit vectors times weights bounded by the coordinate limit: no overflow here
     length = np.sqrt(np.einsum("ij,ij->i", summed, summed))
     cancelled = ~(length > CANCELLED * total)
     summed /= np.where(cancelled, 1.0, length)[:, None]
     if cancelled.any():
-        summed[cancelled] = face_normals[first_occurrence(group, group_count)[cancelled] // 3]
+        first = first_occurrence(np.asarray(group).ravel(), len(summed))
+        summed[cancelled] = face_normals[first[cancelled] // 3]
     return summed, int(cancelled.sum())

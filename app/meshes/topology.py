@@ -74,18 +74,31 @@ def edge_pairs(faces: np.ndarray, vertex_count: int):
     order, same, backward = sorted_edges(faces.ravel(), next_vertices(faces), vertex_count)
     watertight = len(order) % 2 == 0 and bool(same[0::2].all()) and not same[1::2].any()
     if watertight:  # every edge a pair, so pairs are sorted positions (0, 1), (2, 3), ...
-        at = slice(0, None, 2)
-        after = slice(1, None, 2)
+        count = len(order) // 2
+        def pair(lo, hi):
+            return slice(2 * lo, 2 * hi, 2), slice(2 * lo + 1, 2 * hi, 2)
     else:
         alone = np.ones(len(same) + 2, dtype=bool)  # a pair: same here, not before or after
         alone[1:-1] = ~same
         at = np.flatnonzero(same & alone[:-2] & alone[2:])
-        after = at + 1
-    opposite = backward[at] != backward[after]  # one runs a->b, the other b->a
-    a, b = order[at], order[after]
+        count = len(at)
+        def pair(lo, hi):
+            return at[lo:hi], at[lo:hi] + 1
+    del same
+    index_type = np.int32 if len(order) < 2**31 else np.int64  # half the bytes of the ids
+    first = np.empty(count, dtype=index_type)
+    second = np.empty(count, dtype=index_type)
+    opposite = np.empty(count, dtype=bool)
+    for lo in range(0, count, BLOCK):  # in blocks: the sort's buffer is the only big one
+        hi = min(lo + BLOCK, count)
+        one, other = pair(lo, hi)
+        a, b = order[one], order[other]
+        first[lo:hi] = np.minimum(a, b)
+        second[lo:hi] = np.maximum(a, b)
+        opposite[lo:hi] = backward[one] != backward[other]  # one runs a->b, the other b->a
     if not opposite.all():
-        a, b = a[opposite], b[opposite]
-    return np.minimum(a, b), np.maximum(a, b), watertight
+        first, second = first[opposite], second[opposite]
+    return first, second, watertight
 
 
 def sorted_edges(start: np.ndarray, end: np.ndarray, vertex_count: int):

@@ -10,7 +10,7 @@ import numpy as np
 
 from app.errors import ShadelabError
 from app.meshes.mesh_data import INDEX_TYPE, MeshData
-from app.meshes.normals import corner_weights, face_geometry, group_normals, unit_rows
+from app.meshes.normals import group_normals, unit_rows, vertex_sums
 from app.meshes.topology import crease_groups, edge_pairs, weld_rows
 from app.scene import NORMAL_SOURCES, SceneObject
 
@@ -59,8 +59,7 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float) -> MeshWith
         welded_positions, welded_faces = mesh.positions, mesh.faces
     else:
         welded_positions = np.take(mesh.positions, welded_first, axis=0)
-        welded_faces = np.take(welded_id, mesh.faces)
-    face_normals, double_area, angles = face_geometry(welded_positions, welded_faces)
+        welded_faces = np.take(welded_id, mesh.faces).astype(INDEX_TYPE)
 
     file_unit = file_valid = None
     if normals == "file" and mesh.normals is not None:
@@ -79,10 +78,14 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float) -> MeshWith
         faces = vertex_id[mesh.faces]
         source, splits = "file", 0
     else:
+        face_normals, vertex_summed, vertex_total = vertex_sums(
+            welded_positions, welded_faces, weighting)
         group, group_count, watertight, group_vertex = crease_groups(
             welded_faces, face_normals, crease_angle, len(welded_first))
-        weights = corner_weights(weighting, double_area, angles)
-        group_normal, cancelled = group_normals(group, group_count, face_normals, weights)
+        group_normal, cancelled = group_normals(
+            group, group_count, welded_positions, welded_faces, weighting, face_normals,
+            vertex_summed, vertex_total)
+        del face_normals, vertex_summed, vertex_total
         if cancelled:
             warnings.append(f"{cancelled} vertex normals cancelled out (opposing faces): "
                             "they use the normal of their first face")

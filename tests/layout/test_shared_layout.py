@@ -34,6 +34,18 @@ def test_shared_layout_is_the_prepared_mesh_in_float32_in_its_own_order():
     assert all(kind == "face" for _, _, kind in ATTRIBUTES if kind != "vertex")
 
 
+def test_shared_layout_copies_nothing_it_can_share():
+    """The VBO is uploaded from the interleaved array the fields view, and the index buffer
+    from the prepared faces themselves (int32 indices are non-negative: same bits)."""
+    mesh = sphere_mesh()
+    shared = build_shared_layout(mesh)
+    packed = shared.interleaved()
+    assert packed.flags.c_contiguous and packed.dtype == np.float32
+    assert np.shares_memory(packed, shared.position) and np.shares_memory(packed, shared.normal)
+    assert np.shares_memory(shared.indices, mesh.faces)
+    np.testing.assert_array_equal(packed, np.hstack([shared.position, shared.normal]))
+
+
 def triangle_with_normals(normals):
     positions = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
     mesh = mesh_with_normals(positions, [[0, 1, 2]], normals=np.ones((3, 3)))

@@ -1,8 +1,9 @@
 """The whole-array preparation code that the blocked, packed-key fast paths replaced, kept
 as the reference they are pinned to (tests/meshes/test_fast_paths.py): edge pairing by a
 stable sort of the full keys, crease grouping with the successor built from it, face
-geometry and the zero-area test over whole arrays, and the group normals as three stacked
-bincounts. The fan walk and fan split are the application's own (their logic did not change).
+geometry and the zero-area test over whole arrays, the group normals as three stacked
+bincounts over every corner's stored weight, and the with_normals step made of them. The
+weld, the fan walk and the fan split are the application's own (their logic did not change).
 """
 
 from __future__ import annotations
@@ -10,8 +11,14 @@ from __future__ import annotations
 import numpy as np
 
 from app.meshes.mesh_data import ZERO_AREA_SINE
-from app.meshes.normals import CANCELLED
-from app.meshes.topology import ANGLE_TOLERANCE, _one_fan_vertices, _split_fans, first_occurrence
+from app.meshes.normals import CANCELLED, corner_weights
+from app.meshes.topology import (
+    ANGLE_TOLERANCE,
+    _one_fan_vertices,
+    _split_fans,
+    first_occurrence,
+    weld_rows,
+)
 
 
 def triangle_vectors(positions, faces):
@@ -96,3 +103,20 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count):
     if not several.any():
         return unsplit
     return _split_fans(successor, corner_vertex, valence, several, watertight)
+
+
+def with_computed_normals(mesh, weighting, crease_angle):
+    """(positions, normals, faces, center, welded vertices, splits, watertight, cancelled)
+    of with_normals for computed normals, as the whole-array code made them."""
+    welded_id, welded_first = weld_rows(mesh.positions)
+    welded_positions = mesh.positions[welded_first]
+    welded_faces = welded_id[mesh.faces]
+    face_normals, double_area, angles = face_geometry(welded_positions, welded_faces)
+    group, group_count, watertight, group_vertex = crease_groups(
+        welded_faces, face_normals, crease_angle, len(welded_first))
+    weights = corner_weights(weighting, double_area, angles)
+    group_normal, cancelled = group_normals(group, group_count, face_normals, weights)
+    positions = welded_positions[group_vertex]
+    center = (positions.min(axis=0) + positions.max(axis=0)) / 2
+    return (positions - center, group_normal, group.reshape(-1, 3), center, len(welded_first),
+            group_count - len(welded_first), watertight, cancelled)

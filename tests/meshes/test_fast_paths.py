@@ -8,8 +8,6 @@ narrow so that the hashed keys collide and their runs must be re-sorted.
 
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
 import pytest
 
@@ -20,9 +18,6 @@ from app.meshes.mesh_data import _nonzero_area
 from app.meshes.topology import weld_rows
 from tests.meshes import prepare_before as before
 from tests.meshes.test_with_normals import random_mesh
-
-# (the package re-exports the function of the same name, so `import ... as` would give it)
-with_normals_module = importlib.import_module("app.meshes.with_normals")
 
 
 def _bowtie():
@@ -190,25 +185,29 @@ def test_face_geometry_and_zero_area_bit_for_bit(seed, faces_dtype, tiny_blocks)
 
 @pytest.mark.parametrize("name", MESHES)
 @pytest.mark.parametrize("weighting", ["angle", "area", "uniform"])
-def test_group_normals_bit_for_bit(name, weighting):
+@pytest.mark.parametrize("crease", [30.0, 180.0])
+def test_vertex_sums_and_group_normals_bit_for_bit(name, weighting, crease, tiny_blocks):
     positions, faces, vertex_count = _welded(*MESHES[name]())
     face_normals, double_area, angles = before.face_geometry(positions, faces)
-    group, count, _, _ = before.crease_groups(faces, face_normals, 30.0, vertex_count)
+    new_normals, summed, total = normals_module.vertex_sums(positions, faces, weighting)
+    np.testing.assert_array_equal(new_normals, face_normals)
+    group, count, _, _ = before.crease_groups(faces, face_normals, crease, vertex_count)
     weights = normals_module.corner_weights(weighting, double_area, angles)
-    new, new_cancelled = normals_module.group_normals(group, count, face_normals, weights)
+    new, new_cancelled = normals_module.group_normals(group, count, positions, faces,
+                                                      weighting, new_normals, summed, total)
     old, old_cancelled = before.group_normals(group, count, face_normals, weights)
     np.testing.assert_array_equal(new, old)
     assert new_cancelled == old_cancelled
 
 
-def test_group_normals_cancelled_bit_for_bit():
+def test_cancelled_normals_bit_for_bit():
     positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
-    faces = np.array([[0, 1, 2], [0, 2, 1]])
+    faces = np.array([[0, 1, 2], [0, 2, 1]], np.int32)
     face_normals, double_area, angles = before.face_geometry(positions, faces)
-    group = faces.ravel()
     weights = normals_module.corner_weights("uniform", double_area, angles)
-    new = normals_module.group_normals(group, 3, face_normals, weights)
-    old = before.group_normals(group, 3, face_normals, weights)
+    sums = normals_module.vertex_sums(positions, faces, "uniform")
+    new = normals_module.group_normals(faces.ravel(), 3, positions, faces, "uniform", *sums)
+    old = before.group_normals(faces.ravel(), 3, face_normals, weights)
     np.testing.assert_array_equal(new[0], old[0])
     assert new[1] == old[1] == 3
 
@@ -216,15 +215,17 @@ def test_group_normals_cancelled_bit_for_bit():
 @pytest.mark.parametrize("name", MESHES)
 @pytest.mark.parametrize("normals, crease", [("angle", 30.0), ("area", 0.0),
                                              ("uniform", 180.0), ("angle", 179.0)])
-def test_with_normals_bit_for_bit(name, normals, crease, tiny_blocks, monkeypatch):
-    """The whole step, once with the fast paths and once with the whole-array ones."""
+def test_with_normals_bit_for_bit(name, normals, crease, tiny_blocks):
+    """The whole step against the whole-array code's."""
     mesh = mesh_from_arrays(*MESHES[name]())
     fast = with_normals(mesh, normals=normals, crease_angle=crease)
-    for function in ("face_geometry", "crease_groups", "group_normals"):
-        monkeypatch.setattr(with_normals_module, function, getattr(before, function))
-    slow = with_normals(mesh, normals=normals, crease_angle=crease)
-    for field in ("positions", "normals", "faces", "center"):
-        np.testing.assert_array_equal(getattr(fast, field), getattr(slow, field), field)
+    (positions, vertex_normals, faces, center, welded, splits, watertight,
+     cancelled) = before.with_computed_normals(mesh, normals, crease)
+    np.testing.assert_array_equal(fast.positions, positions)
+    np.testing.assert_array_equal(fast.normals, vertex_normals)
+    np.testing.assert_array_equal(fast.faces, faces)
+    np.testing.assert_array_equal(fast.center, center)
     assert fast.faces.dtype == np.int32
-    assert (fast.welded_vertices, fast.crease_splits, fast.watertight, fast.warnings) == \
-        (slow.welded_vertices, slow.crease_splits, slow.watertight, slow.warnings)
+    assert (fast.welded_vertices, fast.crease_splits, fast.watertight) == \
+        (welded, splits, watertight)
+    assert any("cancelled" in w for w in fast.warnings) == (cancelled > 0)
