@@ -99,9 +99,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler="app.compare:compare_main")
 
     p = sub.add_parser("bench", help="speed against error report")
-    p.add_argument("--quick", action="store_true", help="a small sweep (under two minutes)")
+    p.add_argument("--quick", action="store_true", help="a small sweep (under a minute)")
     p.add_argument("--out", default="bench-out", help="report folder (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="print results.json to stdout too")
+    p.add_argument("--readme", metavar="README", help="also rewrite this README's answer "
+                   "section and its docs/bench-headline.png from the run")
     p.set_defaults(handler="app.bench:bench_main")
 
     p = sub.add_parser("info", help="mesh statistics and layout efficiency")

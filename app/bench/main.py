@@ -1,5 +1,7 @@
-"""`shadelab bench [--quick] [--out DIR] [--json]`: run the plan, write report.md,
-results.json (validated against results.schema.json) and the PNG figures, atomically."""
+"""`shadelab bench [--quick] [--out DIR] [--json] [--readme README.md]`: run the plan under one
+progress bar, write report.md, results.json (validated against results.schema.json) and the
+PNG figures, atomically; with --readme, also regenerate that README's answer section and its
+headline figure (docs/bench-headline.png beside it)."""
 
 from __future__ import annotations
 
@@ -13,15 +15,18 @@ from pathlib import Path
 
 import numpy as np
 
-from app.bench import plots
-from app.bench.answer import BUDGETS_LSB, answers
-from app.bench.cases import FULL, QUICK
-from app.bench.metrics import HIGHLIGHT_FRACTION, PERCENTILE, mach_band_stats
+from app.bench import figures
+from app.bench.cases import FULL, PRIMARY_PLACEMENT, PRIMARY_SHININESS, QUICK
+from app.bench.mach import MACH_SIGMA_DEG
+from app.bench.metrics import BUDGETS_LSB, HIGHLIGHT_FRACTION, PERCENTILE
+from app.bench.readme import check_readme, update_readme
 from app.bench.report import render_report
-from app.bench.run import run_plan, task_count
+from app.bench.run import Runner
 from app.bench.schema import validate
-from app.bench.stand_in import mesh_cases
+from app.bench.stand_in import mesh_files
 from app.bench.timing import is_software
+from app.bench.uncertainty import BOOTSTRAP_RESAMPLES, CONFIDENCE
+from app.bench.work import progress_bar
 from app.errors import ShadelabError
 from app.io import atomic_write
 from app.prepared import MeshCache
@@ -46,15 +51,30 @@ def cpu_name() -> str:
     return platform.processor() or platform.machine()
 
 
+def usable_cores() -> int:
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return int(os.cpu_count() or 1)
+
+
+def load_average() -> list[float]:
+    try:
+        return [float(x) for x in os.getloadavg()]
+    except OSError:  # not available on this platform
+        return [0.0, 0.0, 0.0]
+
+
 def machine() -> dict:
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return {"cpu": cpu_name(), "cores": int(cores or 1), "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": np.__version__}
+    return {"cpu": cpu_name(), "cores": usable_cores(), "cpu_count": int(os.cpu_count() or 1),
+            "lp_num_threads": os.environ.get("LP_NUM_THREADS"),
+            "platform": platform.platform(), "python": platform.python_version(),
+            "numpy": np.__version__}
 
 
 def command_line(args) -> str:
     return " ".join(["shadelab", "bench", *(["--quick"] if args.quick else []),
-                     "--out", str(args.out), *(["--json"] if args.json else [])])
+                     "--out", str(args.out), *(["--json"] if args.json else []),
+                     *(["--readme", str(args.readme)] if args.readme else [])])
 
 
 def output_folder(path) -> Path:
@@ -70,62 +90,51 @@ def output_folder(path) -> Path:
     return out
 
 
-def _progress():
-    from rich import progress
-    from rich.console import Console
-
-    return progress.Progress(
-        progress.TextColumn("bench"), progress.BarColumn(), progress.MofNCompleteColumn(),
-        progress.TimeElapsedColumn(), progress.TextColumn("{task.description}"),
-        console=Console(stderr=True), transient=False)
-
-
-def write_figures(out: Path, results: dict, artifacts) -> list[str]:
-    sweeps = results["sweeps"]
-    largest = max((tuple(s) for s in results["settings"]["sizes"]), key=lambda v: v[0] * v[1])
-    written = [plots.error_vs_time(sweeps, out / "headline.png", sizes=[largest]),
-               plots.error_vs_time(sweeps, out / "error_vs_time.png"),
-               plots.error_vs_faces(sweeps, out / "error_vs_faces.png")]
-    for surface, (truth, frames, value, faces) in artifacts.heatmaps.items():
-        written.append(plots.heatmaps(surface, truth, frames, f"{surface} at tessellation "
-                                      f"{value} ({faces:,} faces), {largest[0]}x{largest[1]}",
-                                      out / f"heatmaps_{surface}.png"))
-    truth, frames, faces = artifacts.mach
-    written.append(plots.mach_bands(truth, frames, faces, out / "mach_bands.png"))
-    return [p.name for p in written]
+def settings(plan, meshes_dir) -> dict:
+    return {"plan": plan.name, "sizes": [list(s) for s in plan.sizes],
+            "breadth_size": list(plan.breadth_size), "shininess": list(plan.shininess),
+            "placements": list(plan.placements), "primary_placement": PRIMARY_PLACEMENT,
+            "primary_shininess": PRIMARY_SHININESS,
+            "surfaces": {s.name: {"parameter": s.parameter, "values": list(s.values)}
+                         for s in plan.surfaces},
+            "timing": {"warmup": plan.warmup, "repeats": plan.repeats, "passes": plan.passes,
+                       "schedules": plan.schedules, "seed": plan.seed,
+                       "confidence": CONFIDENCE, "bootstrap_resamples": BOOTSTRAP_RESAMPLES},
+            "highlight_fraction": HIGHLIGHT_FRACTION, "percentile": PERCENTILE,
+            "budgets_lsb": list(BUDGETS_LSB), "mach_sigma_deg": MACH_SIGMA_DEG,
+            "temporal_steps": plan.temporal_steps,
+            "meshes_dir": None if meshes_dir is None else str(meshes_dir)}
 
 
 def bench_main(args) -> int:
+    started_utc = datetime.now(UTC).isoformat(timespec="seconds")
     started = time.perf_counter()
+    if args.readme and args.quick:
+        raise ShadelabError("--readme takes the full run's answer; run it without --quick")
+    readme = check_readme(args.readme) if args.readme else None
     out = output_folder(args.out)
+    load_before = load_average()
     plan = QUICK if args.quick else FULL
     from app.gpu.engine import GLEngine
 
     engine = GLEngine()
     meshes_dir = default_meshes_dir()
-    cache = MeshCache()
-    cases = mesh_cases(plan, meshes_dir, cache)
-    with _progress() as progress:
-        task = progress.add_task("", total=task_count(plan, len(cases)))
-        results, artifacts = run_plan(
-            plan, engine, lambda text: progress.update(task, advance=1, description=text),
-            cases, cache)
-    truth, frames, faces = artifacts.mach
+    runner = Runner(plan, engine, MeshCache(), mesh_files(plan, meshes_dir))
+    work = runner.build()
+    results = runner.results
+    written: list[str] = []
+    for name, cost, draw in figures.jobs(runner):
+        work.add(cost, f"figure {name}", lambda d=draw: written.append(d(out).name))
+    with progress_bar() as progress:
+        work.run(progress)
     results.update(
-        schema_version=1, command=command_line(args), quick=bool(args.quick),
-        started_utc=datetime.now(UTC).isoformat(timespec="seconds"),
-        machine=machine(),
+        schema_version=2, command=command_line(args), quick=bool(args.quick),
+        started_utc=started_utc, machine=machine(),
+        load={"before": load_before, "after": load_average()},
         gl={"renderer": engine.renderer_string,
             "timing": "wall" if is_software(engine.renderer_string) else "gpu-timer"},
-        settings={"plan": plan.name, "sizes": [list(s) for s in plan.sizes],
-                  "warmup": plan.warmup, "repeats": plan.repeats, "passes": plan.passes,
-                  "highlight_fraction": HIGHLIGHT_FRACTION, "percentile": PERCENTILE,
-                  "budgets_lsb": list(BUDGETS_LSB),
-                  "meshes_dir": None if meshes_dir is None else str(meshes_dir)},
-        mach_bands=mach_band_stats(truth, frames, faces),
-        answers=answers(results["sweeps"]))
-    files = write_figures(out, results, artifacts)
-    results["files"] = [*files, "report.md", "results.json"]
+        settings=settings(plan, meshes_dir))
+    results["files"] = [*written, "report.md", "results.json"]
     results["duration_s"] = time.perf_counter() - started
     problems = validate(results)
     if problems:  # a bug in the bench, not bad input: fail loudly, write nothing more
@@ -134,8 +143,11 @@ def bench_main(args) -> int:
     atomic_write(out / "results.json", lambda f: f.write(text.encode("utf-8")))
     report = render_report(results)
     atomic_write(out / "report.md", lambda f: f.write(report.encode("utf-8")))
+    if readme is not None:
+        update_readme(readme, results, out / "headline.png")
     if args.json:
         sys.stdout.write(text + "\n")
-    print(f"shadelab bench: wrote {out / 'report.md'}, results.json and {len(files)} figures "
-          f"in {results['duration_s']:.1f} s", file=sys.stderr)
+    print(f"shadelab bench: wrote {out / 'report.md'}, results.json and {len(written)} figures "
+          f"in {results['duration_s']:.1f} s"
+          + (f"; updated {readme}" if readme is not None else ""), file=sys.stderr)
     return 0

@@ -1,105 +1,121 @@
-"""Error of a rendered Frame against the ground truth, in float intensity and 8-bit LSB.
+"""Error of a rendered Frame against the ground truth: float intensity, 8-bit LSB, sRGB LSB.
 
-Compared over the pixels both cover (the truth's ray hits the surface and the GPU drew a
-triangle there); pixels covered by only one of them count as silhouette disagreement.
-A pixel's error is its largest channel error. The highlight region is where the true
-specular term reaches HIGHLIGHT_FRACTION of its peak over the image.
+Reusable on its own (a Frame and a TruthImage in, plain numbers and images out). The regions
+(docs/bench.md#criteria):
+
+- **both**: pixels the GPU and the truth both cover (the whole-surface statistics);
+- **union**: pixels either covers; where only one does, the error is against the background,
+  so a silhouette the mesh gets wrong counts;
+- **highlight**: pixels where the true specular term reaches HIGHLIGHT_FRACTION of its peak
+  (taken on the truth's coverage, so a highlight the mesh does not cover counts too).
+
+A pixel's error is its largest channel error; its signed error keeps that channel's sign
+(positive: the GPU is too bright).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
+from app.bench.perceptual import to_srgb8
 from app.bench.truth import TruthImage
-from app.frame import Frame, to_unorm8
+from app.frame import Frame
 
 HIGHLIGHT_FRACTION = 0.1  # highlight region: true specular >= this fraction of its peak
 PERCENTILE = 99.0
+BUDGETS_LSB = (1, 4, 16)  # the error budgets the answer is given for, 8-bit LSB
 
 
-def pixel_errors(frame: Frame, truth: TruthImage) -> dict[str, np.ndarray]:
-    """Per-pixel float and 8-bit errors (max over channels), and the masks they live on."""
-    gpu_covered = frame.face >= 0
-    both = gpu_covered & truth.covered
-    diff_float = np.abs(frame.color.astype(np.float64) - truth.color)
-    diff8 = np.abs(frame.color8.astype(np.int16) - to_unorm8(truth.color).astype(np.int16))
-    peak = float(truth.specular[truth.covered].max()) if truth.covered.any() else 0.0
-    highlight = both & (truth.specular >= HIGHLIGHT_FRACTION * peak) if peak > 0 else \
-        np.zeros_like(both)
-    return {"both": both, "silhouette": gpu_covered ^ truth.covered, "highlight": highlight,
-            "float": diff_float.max(axis=2), "lsb": diff8.max(axis=2).astype(np.float64),
-            "float_channels": diff_float, "lsb_channels": diff8.astype(np.float64)}
+@dataclass(frozen=True)
+class Regions:
+    both: np.ndarray  # (H, W) bool
+    union: np.ndarray
+    silhouette: np.ndarray  # covered by exactly one of GPU and truth
+    highlight: np.ndarray
 
 
-def _summary(per_pixel: np.ndarray, channels: np.ndarray, mask: np.ndarray) -> dict:
+def regions(frame: Frame, truth: TruthImage) -> Regions:
+    gpu = frame.face >= 0
+    peak = truth.specular_peak
+    highlight = (truth.covered & (truth.specular >= HIGHLIGHT_FRACTION * peak) if peak > 0
+                 else np.zeros_like(truth.covered))
+    return Regions(gpu & truth.covered, gpu | truth.covered, gpu ^ truth.covered, highlight)
+
+
+def _largest_channel(diff: np.ndarray) -> np.ndarray:
+    """Per pixel (last axis: channels), the channel difference of largest magnitude, with its
+    sign."""
+    index = np.argmax(np.abs(diff), axis=-1)[..., None]
+    return np.take_along_axis(diff, index, axis=-1)[..., 0]
+
+
+def signed_errors(frame: Frame, truth: TruthImage, where: np.ndarray) -> dict[str, np.ndarray]:
+    """Signed per-pixel errors GPU − truth at the pixels `where` selects (1-D arrays): `float`
+    (unclamped intensity, and `float_channels`), `lsb` (GL's 8-bit output against the truth
+    rounded as GL rounds) and `srgb` (both sRGB-encoded, 8-bit). Outside the GPU's coverage
+    the GPU side is the background its target was cleared to."""
+    gpu = frame.color[where].astype(np.float64)
+    float_diff = gpu - truth.color[where]
+    lsb_diff = frame.color8[where].astype(np.int16) - truth.color8[where].astype(np.int16)
+    srgb_diff = to_srgb8(gpu).astype(np.int16) - truth.srgb8[where].astype(np.int16)
+    return {"float": _largest_channel(float_diff), "lsb": _largest_channel(lsb_diff),
+            "srgb": _largest_channel(srgb_diff), "float_channels": float_diff, "gpu": gpu}
+
+
+def _summary(per_pixel: np.ndarray, mask: np.ndarray, channels: np.ndarray | None = None
+             ) -> dict:
+    """rms (over the channels when given, else over pixels), max and p99 of |error|."""
     if not mask.any():
         return {"rms": 0.0, "max": 0.0, "p99": 0.0}
-    return {"rms": float(np.sqrt(np.mean(channels[mask] ** 2))),
-            "max": float(per_pixel[mask].max()),
-            "p99": float(np.percentile(per_pixel[mask], PERCENTILE))}
+    values = np.abs(per_pixel[mask]).astype(np.float64)
+    rms_of = values if channels is None else channels[mask]
+    return {"rms": float(np.sqrt(np.mean(np.square(rms_of, dtype=np.float64)))),
+            "max": float(values.max()), "p99": float(np.percentile(values, PERCENTILE))}
 
 
-def error_stats(frame: Frame, truth: TruthImage) -> dict:
-    """RMS (over channels), max and 99th percentile (of per-pixel max-channel error) over the
-    pixels both cover, and over the highlight region; float and 8-bit; silhouette counts."""
-    e = pixel_errors(frame, truth)
-    both, highlight = e["both"], e["highlight"]
-    stats = {
+def error_stats(frame: Frame, truth: TruthImage, budgets=BUDGETS_LSB) -> dict:
+    """Every statistic the bench reports for one frame (docs/bench-schema.md, *error*)."""
+    r = regions(frame, truth)
+    e = signed_errors(frame, truth, r.union)  # everything below lives inside the union
+    both, highlight = r.both[r.union], r.highlight[r.union]
+    true_peak = float(truth.color[r.highlight].max()) if highlight.any() else 0.0
+    gpu_peak = float(e["gpu"][highlight].max()) if highlight.any() else 0.0
+    highlight_lsb = np.abs(e["lsb"][highlight])
+    highlight_count = int(highlight.sum())
+    everywhere = np.ones(len(e["lsb"]), bool)
+    return {
         "compared_pixels": int(both.sum()),
-        "highlight_pixels": int(highlight.sum()),
-        "silhouette_pixels": int(e["silhouette"].sum()),
-        "silhouette_fraction": float(e["silhouette"].sum() / max(int(truth.covered.sum()), 1)),
+        "union_pixels": int(len(e["lsb"])),
+        "highlight_pixels": highlight_count,
+        "silhouette_pixels": int(r.silhouette.sum()),
+        "silhouette_fraction": float(r.silhouette.sum() / max(int(truth.covered.sum()), 1)),
+        "float": _summary(e["float"], both, e["float_channels"]),
+        "lsb": _summary(e["lsb"], both),
+        "union_lsb": _summary(e["lsb"], everywhere),
+        "highlight_float": _summary(e["float"], highlight, e["float_channels"]),
+        "highlight_lsb": _summary(e["lsb"], highlight),
+        "union_srgb": _summary(e["srgb"], everywhere),
+        "highlight_srgb": _summary(e["srgb"], highlight),
+        "signed_lsb": {"min": float(e["lsb"].min()) if everywhere.any() else 0.0,
+                       "max": float(e["lsb"].max()) if everywhere.any() else 0.0},
+        "peak": {"true": true_peak, "gpu": gpu_peak,
+                 "signed_lsb": (gpu_peak - true_peak) * 255.0},
+        "highlight_over_budget": {
+            str(b): float(np.count_nonzero(highlight_lsb > b) / highlight_count)
+            if highlight_count else 0.0 for b in budgets},
     }
-    for unit in ("float", "lsb"):
-        stats[unit] = _summary(e[unit], e[f"{unit}_channels"], both)
-        stats[f"highlight_{unit}"] = _summary(e[unit], e[f"{unit}_channels"], highlight)
-    return stats
 
 
-def error_image(frame: Frame, truth: TruthImage) -> tuple[np.ndarray, np.ndarray]:
-    """(H, W) 8-bit error, nan outside the compared pixels; and the silhouette mask."""
-    e = pixel_errors(frame, truth)
-    return np.where(e["both"], e["lsb"], np.nan), e["silhouette"]
+def error_image(frame: Frame, truth: TruthImage) -> np.ndarray:
+    """(H, W) signed 8-bit error over the union of coverages, nan elsewhere."""
+    r = regions(frame, truth)
+    image = np.full(r.union.shape, np.nan)
+    image[r.union] = signed_errors(frame, truth, r.union)["lsb"]
+    return image
 
 
 def highlight_row(truth: TruthImage) -> int:
     """The image row through the peak of the true specular term."""
     return int(np.unravel_index(np.argmax(truth.specular), truth.specular.shape)[0])
-
-
-def scanline(color: np.ndarray, covered: np.ndarray, row: int) -> np.ndarray:
-    """Channel-mean intensity along a row, nan off the surface."""
-    return np.where(covered[row], color[row].astype(np.float64).mean(axis=1), np.nan)
-
-
-MACH_MARGIN = 2  # columns kept clear of the silhouette: the limb's fall-off is not a band
-
-
-def edge_crossings(face_row: np.ndarray, keep: np.ndarray) -> np.ndarray:
-    """k where the row passes from one triangle (column k) to another (column k + 1)."""
-    k = np.flatnonzero((face_row[1:] != face_row[:-1]) & (face_row[1:] >= 0)
-                       & (face_row[:-1] >= 0))
-    return k[keep[k]]
-
-
-def mach_band_stats(truth: TruthImage, frames: dict[str, Frame], faces: int) -> dict:
-    """Where the highlight row crosses a triangle edge (at least MACH_MARGIN pixels inside
-    every profile's silhouette): the jump of intensity across the edge, |p[k+1] - p[k]|, and
-    the jump of its slope, |(p[k+2] - p[k+1]) - (p[k] - p[k-1])|, for each method and for
-    the truth at the same columns (what a smooth surface does there)."""
-    row = highlight_row(truth)
-    profiles = {"truth": scanline(truth.color, truth.covered, row)}
-    profiles.update({mode: scanline(f.color, f.face >= 0, row) for mode, f in frames.items()})
-    finite = np.logical_and.reduce([np.isfinite(p) for p in profiles.values()])
-    width = 2 * MACH_MARGIN + 1
-    interior = np.convolve(finite.astype(int), np.ones(width, int), mode="same") == width
-    any_frame = next(iter(frames.values()))
-    k = edge_crossings(any_frame.face[row], interior[:-1] & interior[1:])
-
-    def largest(values):
-        return float(np.abs(values).max()) if values.size else 0.0
-
-    return {"faces": faces, "row": row, "edge_crossings": int(k.size),
-            "max_step": {name: largest(p[k + 1] - p[k]) for name, p in profiles.items()},
-            "max_slope_jump": {name: largest((p[k + 2] - p[k + 1]) - (p[k] - p[k - 1]))
-                               for name, p in profiles.items()}}

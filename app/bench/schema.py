@@ -30,7 +30,13 @@ _TYPES = {
 
 @cache
 def results_schema() -> dict:
-    return json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+    """The schema file, with the method names filled in from app/shading.py's table (the one
+    place they are listed)."""
+    from app.shading import MODES
+
+    schema = json.loads(SCHEMA_PATH.read_text(encoding="utf-8"))
+    schema["$defs"]["mode"]["enum"] = list(MODES)
+    return schema
 
 
 def validate(value, schema: dict | None = None) -> list[str]:

@@ -64,9 +64,8 @@ def mesh_case(path: Path, levels: int, cache: MeshCache) -> MeshCase:
                     levels)
 
 
-def mesh_cases(plan, meshes_dir: Path | None, cache: MeshCache) -> list[MeshCase]:
+def mesh_files(plan, meshes_dir: Path | None) -> list[Path]:
     """The plan's shared meshes that are present (a fresh clone may have no ../shared)."""
     if meshes_dir is None or not meshes_dir.is_dir():
         return []
-    return [mesh_case(meshes_dir / name, plan.mesh_loop_levels, cache)
-            for name in plan.meshes if (meshes_dir / name).is_file()]
+    return [meshes_dir / name for name in plan.meshes if (meshes_dir / name).is_file()]

@@ -11,11 +11,15 @@ coordinates, so any affine model transform is honoured.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 from urllib.parse import parse_qsl
 
 import numpy as np
 
+from app.bench.perceptual import to_srgb8
 from app.errors import ShadelabError
+from app.frame import to_unorm8
+from app.layout import build_layout
 from app.prepared import PreparedObject, PreparedScene
 from app.reference.shade import Lighting, dot
 from app.transforms import translation
@@ -185,6 +189,36 @@ class TruthImage:
     position_view: np.ndarray  # (H, W, 3) float64 hit points (nan where not covered)
     normal_view: np.ndarray  # (H, W, 3) float64 true unit normals (nan where not covered)
 
+    # Derived images, computed once per truth (the bench compares one truth with many frames;
+    # cached_property writes the instance __dict__, which a frozen dataclass allows).
+    @cached_property
+    def color8(self) -> np.ndarray:
+        """The truth as GL would store it in an 8-bit target (clamp, round half to even)."""
+        return to_unorm8(self.color)
+
+    @cached_property
+    def srgb8(self) -> np.ndarray:
+        """The truth's linear values encoded with the sRGB OETF, 8-bit."""
+        return to_srgb8(self.color)
+
+    @cached_property
+    def specular_peak(self) -> float:
+        return float(self.specular[self.covered].max()) if self.covered.any() else 0.0
+
+
+@dataclass(frozen=True)
+class SurfaceHits:
+    """Where each pixel's ray first meets the scene's analytic surfaces: the geometry of a
+    truth image, independent of lights and materials (so one cast serves many shadings)."""
+
+    covered: np.ndarray  # (H, W) bool
+    object_index: np.ndarray  # (H, W) int: which scene object was hit, -1 where none
+    position_view: np.ndarray  # (H, W, 3) float64, nan where not covered
+    normal_view: np.ndarray  # (H, W, 3) float64 unit true normals, nan where not covered
+    view: np.ndarray  # (4, 4) float64: the camera these hits were cast from
+    projection: np.ndarray  # (4, 4) float64
+    model_views: tuple  # one (4, 4) float64 per object
+
 
 def pixel_rays_view(uniforms: FrameUniforms) -> np.ndarray:
     """(H, W, 3) unit view-space directions through pixel centres, row 0 at the top.
@@ -205,19 +239,17 @@ def _terms_only_specular(spec):
     return replace(spec, ambient=False, diffuse=False, specular=True, show_normals=False)
 
 
-def cast(prepared: PreparedScene, uniforms: FrameUniforms) -> TruthImage:
-    """The exact image of the scene's analytic surfaces (nearest hit over all objects)."""
+def surface_hits(prepared: PreparedScene, uniforms: FrameUniforms) -> SurfaceHits:
+    """The nearest hit over all objects of every pixel's ray, with the true normal there."""
     width, height = uniforms.size
     rays_view = pixel_rays_view(uniforms).reshape(-1, 3)
     count = len(rays_view)
     best_t = np.full(count, np.inf)
-    color = np.empty((count, 3))
-    color[:] = prepared.scene.render.background
-    specular = np.zeros(count)
+    which = np.full(count, -1)
     position = np.full((count, 3), np.nan)
     normal = np.full((count, 3), np.nan)
-    spec_only = _terms_only_specular(uniforms.specialisation)
-    for obj, obj_uniforms in zip(prepared.objects, uniforms.objects, strict=True):
+    for index, (obj, obj_uniforms) in enumerate(zip(prepared.objects, uniforms.objects,
+                                                    strict=True)):
         surface = surface_for(obj)
         # view from file coordinates: model_view is view from recentred model coordinates
         view_from_file = obj_uniforms.model_view @ translation(-obj.mesh.center)
@@ -231,17 +263,83 @@ def cast(prepared: PreparedScene, uniforms: FrameUniforms) -> TruthImage:
         if not nearer.any():
             continue
         best_t[nearer] = t_view[nearer]
+        which[nearer] = index
         hit_file = origin_file + t_file[nearer, None] * dirs_file[nearer] / scale[nearer, None]
         normal_file = surface.normal(hit_file)
         hit_view = hit_file @ view_from_file[:3, :3].T + view_from_file[:3, 3]
         normal_v = normal_file @ np.linalg.inv(view_from_file[:3, :3])  # inverse-transpose
         normal_v /= np.linalg.norm(normal_v, axis=1, keepdims=True)
-        lighting = Lighting(uniforms.values, obj_uniforms.values, uniforms.specialisation)
-        color[nearer] = lighting.shaded_output(hit_view, normal_v)
-        highlight = Lighting(uniforms.values, obj_uniforms.values, spec_only)
-        specular[nearer] = highlight.shade(hit_view, normal_v).max(axis=1)
         position[nearer], normal[nearer] = hit_view, normal_v
     shape = (height, width)
-    return TruthImage(color.reshape(*shape, 3), np.isfinite(best_t).reshape(shape),
-                      specular.reshape(shape), position.reshape(*shape, 3),
-                      normal.reshape(*shape, 3))
+    return SurfaceHits(np.isfinite(best_t).reshape(shape), which.reshape(shape),
+                       position.reshape(*shape, 3), normal.reshape(*shape, 3),
+                       uniforms.view, uniforms.projection,
+                       tuple(o.model_view for o in uniforms.objects))
+
+
+def _same_camera(hits: SurfaceHits, uniforms: FrameUniforms) -> bool:
+    return (hits.covered.shape == (uniforms.size[1], uniforms.size[0])
+            and np.array_equal(hits.view, uniforms.view)
+            and np.array_equal(hits.projection, uniforms.projection)
+            and len(hits.model_views) == len(uniforms.objects)
+            and all(np.array_equal(a, o.model_view)
+                    for a, o in zip(hits.model_views, uniforms.objects, strict=True)))
+
+
+def shade_hits(hits: SurfaceHits, prepared: PreparedScene, uniforms: FrameUniforms
+               ) -> TruthImage:
+    """The exact image: `hits` shaded with `uniforms`' lights and materials. The uniforms must
+    be for the camera, size and object placement the hits were cast with."""
+    if not _same_camera(hits, uniforms):
+        raise ValueError("these hits were cast with another camera, size or object placement")
+    height, width = hits.covered.shape
+    count = height * width
+    color = np.empty((count, 3))
+    color[:] = prepared.scene.render.background
+    specular = np.zeros(count)
+    which = hits.object_index.ravel()
+    positions = hits.position_view.reshape(-1, 3)
+    normals = hits.normal_view.reshape(-1, 3)
+    spec_only = _terms_only_specular(uniforms.specialisation)
+    for index, obj_uniforms in enumerate(uniforms.objects):
+        mine = which == index
+        if not mine.any():
+            continue
+        lighting = Lighting(uniforms.values, obj_uniforms.values, uniforms.specialisation)
+        color[mine] = lighting.shaded_output(positions[mine], normals[mine])
+        highlight = Lighting(uniforms.values, obj_uniforms.values, spec_only)
+        specular[mine] = highlight.shade(positions[mine], normals[mine]).max(axis=1)
+    return TruthImage(color.reshape(height, width, 3), hits.covered,
+                      specular.reshape(height, width), hits.position_view, hits.normal_view)
+
+
+def cast(prepared: PreparedScene, uniforms: FrameUniforms) -> TruthImage:
+    """The exact image of the scene's analytic surfaces (nearest hit over all objects)."""
+    return shade_hits(surface_hits(prepared, uniforms), prepared, uniforms)
+
+
+# ----------------------------------------------------------------------- exact normals
+
+
+def with_exact_normals(prepared: PreparedScene) -> PreparedScene:
+    """The same scene with every vertex normal replaced by the analytic surface's true normal
+    at that vertex (in file coordinates; the model's normal matrix carries it to the world, so
+    a non-uniformly scaled sphere gets the ellipsoid's exact normals). Separates the error of
+    the shading method from the error of the normal estimate."""
+    objects = []
+    for obj in prepared.objects:
+        exact = surface_for(obj).normal(file_positions(obj))
+        mesh = replace(obj.mesh, normals=exact / np.linalg.norm(exact, axis=1, keepdims=True),
+                       normal_source="exact")
+        objects.append(replace(obj, mesh=mesh, layout=build_layout(mesh)))
+    return replace(prepared, objects=tuple(objects))
+
+
+def normal_error_degrees(obj: PreparedObject) -> dict[str, float]:
+    """Largest and RMS angle between the mesh's vertex normals and the true normals at its
+    vertices."""
+    true_normals = surface_for(obj).normal(file_positions(obj))
+    true_normals /= np.linalg.norm(true_normals, axis=1, keepdims=True)
+    cosines = np.clip(np.einsum("ij,ij->i", obj.mesh.normals, true_normals), -1.0, 1.0)
+    angles = np.degrees(np.arccos(cosines))
+    return {"max": float(angles.max()), "rms": float(np.sqrt(np.mean(angles ** 2)))}

@@ -58,9 +58,12 @@ def writes_face_ids(fbo: moderngl.Framebuffer) -> bool:
 class Renderer:
     """Owns GPU buffers and programs for one context; draws into any framebuffer."""
 
-    def __init__(self, ctx: moderngl.Context):
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache | None = None):
+        """`programs`: a cache shared with other renderers of the context (the bench keeps one
+        Renderer per resident scene); this renderer then leaves releasing it to its owner."""
         self.ctx = ctx
-        self.programs = ProgramCache(ctx)
+        self._owns_programs = programs is None
+        self.programs = ProgramCache(ctx) if programs is None else programs
         self._buffers: dict[int, _MeshBuffers] = {}  # id(layout) -> buffers
         self._layouts: dict[int, Layout] = {}  # keeps ids stable while buffers live
         self._vaos: dict[tuple[int, int], moderngl.VertexArray] = {}
@@ -90,7 +93,8 @@ class Renderer:
     def release(self) -> None:
         for key in list(self._buffers):
             self._release_mesh(key)
-        self.programs.release()
+        if self._owns_programs:
+            self.programs.release()
         self.prepared = None
 
     def _vao(self, program: moderngl.Program, layout_key: int) -> moderngl.VertexArray:

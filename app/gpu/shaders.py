@@ -115,6 +115,10 @@ class ProgramCache:
     def __len__(self):
         return len(self._programs)
 
+    def keys(self) -> list[ProgramKey]:
+        """What has been compiled (the bench's tests check which variants a path needs)."""
+        return list(self._programs)
+
 
 def _describe_failure(message: str, vs: ShaderSource, fs: ShaderSource, key: ProgramKey) -> str:
     stage_source = fs if "fragment_shader" in message else vs

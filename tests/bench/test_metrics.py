@@ -1,15 +1,12 @@
-"""Error statistics, the budget answer, the Pareto front and the results-schema checker, on
-hand-made inputs with known answers."""
+"""Error statistics and the perceptual units, on hand-made images with known answers."""
 
 from __future__ import annotations
 
-import copy
-
 import numpy as np
+import pytest
 
-from app.bench.answer import answers, pareto_front
-from app.bench.metrics import HIGHLIGHT_FRACTION, error_stats
-from app.bench.schema import validate
+from app.bench.metrics import HIGHLIGHT_FRACTION, error_image, error_stats
+from app.bench.perceptual import luminance, srgb_decode, srgb_encode, to_srgb8
 from app.bench.truth import TruthImage
 from app.frame import Frame, to_unorm8
 
@@ -25,7 +22,10 @@ def _frame(color, face):
                  color8=to_unorm8(color32), mode="phong", engine="test")
 
 
-def test_error_stats_on_a_known_difference():
+@pytest.fixture
+def known_case():
+    """A 6x6 true disc of 0.5 on black, a one-pixel highlight, a GPU image with one pixel
+    10 LSB too bright on the highlight, one true pixel it misses and one it adds."""
     h, w = 10, 10
     covered = np.zeros((h, w), bool)
     covered[2:8, 2:8] = True  # 36 truth pixels
@@ -33,86 +33,91 @@ def test_error_stats_on_a_known_difference():
     specular = np.where(covered, 0.01, 0.0)
     specular[4, 4] = 1.0  # the highlight: one pixel at the peak
     face = np.where(covered, 0, -1).astype(np.int32)
-    face[2, 2] = -1  # one truth pixel the GPU misses
+    face[2, 2] = -1  # one truth pixel the GPU misses (it shows the black background)
     face[0, 0] = 0  # one GPU pixel off the true surface
     gpu = truth_color.copy()
+    gpu[0, 0] = 0.25  # what the GPU drew there
+    gpu[2, 2] = 0.0
     gpu[4, 4, 1] += 10 / 255  # 10 LSB on the highlight pixel, one channel
-    stats = error_stats(_frame(gpu, face), _truth(truth_color, covered, specular))
-    assert stats["compared_pixels"] == 35
+    return _frame(gpu, face), _truth(truth_color, covered, specular)
+
+
+def test_regions_and_counts(known_case):
+    stats = error_stats(*known_case)
+    assert stats["compared_pixels"] == 35  # both cover
+    assert stats["union_pixels"] == 37  # either covers
     assert stats["silhouette_pixels"] == 2
     assert stats["highlight_pixels"] == 1  # 0.01 < HIGHLIGHT_FRACTION of the peak
     assert HIGHLIGHT_FRACTION > 0.01
+
+
+def test_whole_surface_statistics_leave_the_silhouette_out(known_case):
+    stats = error_stats(*known_case)
     assert stats["lsb"]["max"] == 10 and stats["highlight_lsb"]["max"] == 10
-    assert stats["lsb"]["p99"] > 0  # the 99th percentile of 35 pixels reaches the outlier
     np.testing.assert_allclose(stats["float"]["max"], 10 / 255, rtol=1e-6)
     # RMS over channels: one channel of 35 x 3 differs by 10/255
     np.testing.assert_allclose(stats["float"]["rms"], np.sqrt((10 / 255) ** 2 / 105),
                                rtol=1e-6)
 
 
-def test_pareto_front_keeps_only_undominated_points():
-    points = [(1.0, 10.0), (2.0, 5.0), (2.5, 7.0), (3.0, 1.0), (4.0, 1.0), (0.5, 20.0)]
-    assert pareto_front(points) == [5, 0, 1, 3]
+def test_union_statistics_count_the_silhouette(known_case):
+    stats = error_stats(*known_case)
+    # the missed pixel is 0.5 too dark (128 LSB: 0.5 rounds to 128), the added one 0.25 too
+    # bright (64 LSB)
+    assert stats["union_lsb"]["max"] == 128
+    assert stats["signed_lsb"] == {"min": -128.0, "max": 64.0}
+    expected_p99 = np.percentile(np.abs(np.r_[np.zeros(34), 10, 128, 64]), 99)
+    assert stats["union_lsb"]["p99"] == pytest.approx(expected_p99)
+    assert stats["union_lsb"]["p99"] > stats["lsb"]["p99"]
 
 
-def _record(mode, faces, ms, p99, maximum=None):
-    return {"surface": "sphere", "size": [64, 64], "mode": mode, "faces": faces,
-            "parameter": {"subdivisions": faces}, "time_ms": {"median": ms},
-            "error": {"lsb": {"p99": p99, "max": p99 if maximum is None else maximum}}}
+def test_peak_over_budget_and_srgb(known_case):
+    stats = error_stats(*known_case)
+    np.testing.assert_allclose(stats["peak"]["true"], 0.5)
+    np.testing.assert_allclose(stats["peak"]["gpu"], 0.5 + 10 / 255, rtol=1e-6)
+    np.testing.assert_allclose(stats["peak"]["signed_lsb"], 10.0, rtol=1e-5)  # too bright
+    assert stats["highlight_over_budget"] == {"1": 1.0, "4": 1.0, "16": 0.0}
+    # sRGB: 0.5 -> 188 (0.7354·255), 0.5 + 10/255 -> 194 (0.7606·255); the missed pixel 188 -> 0
+    assert to_srgb8(np.array([0.5, 0.5 + 10 / 255])).tolist() == [188, 194]
+    assert stats["highlight_srgb"]["max"] == 6 and stats["union_srgb"]["max"] == 188
 
 
-def test_answer_is_the_cheapest_configuration_meeting_each_budget():
-    sweeps = [_record("flat", 1, 1.0, 30), _record("flat", 2, 5.0, 10),
-              _record("gouraud", 1, 1.2, 12), _record("gouraud", 2, 4.0, 3),
-              _record("phong", 1, 2.0, 4), _record("phong", 2, 8.0, 1)]
-    by_budget = {a["budget_lsb"]: a for a in answers(sweeps) if a["criterion"] == "p99"}
-    assert by_budget[16]["best"]["mode"] == "gouraud"  # 1.2 ms beats phong's 2.0
-    assert by_budget[4]["best"]["mode"] == "phong" and by_budget[4]["best"]["time_ms"] == 2.0
-    assert by_budget[4]["per_mode"]["flat"] is None
-    assert by_budget[1]["best"]["faces"] == 2 and by_budget[1]["best"]["mode"] == "phong"
+def test_error_image_is_signed_over_the_union(known_case):
+    image = error_image(*known_case)
+    assert image[4, 4] == 10 and image[2, 2] == -128 and image[0, 0] == 64
+    assert np.isnan(image[9, 9]) and np.count_nonzero(np.isfinite(image)) == 37
 
 
-def _minimal_results():
-    timing = {"median": 1.0, "min": 0.9, "max": 1.2, "wall_median": 1.0, "source": "wall",
-              "repeats": 3}
-    summary = {"rms": 0.1, "max": 0.2, "p99": 0.15}
-    error = {"compared_pixels": 10, "highlight_pixels": 2, "silhouette_pixels": 1,
-             "silhouette_fraction": 0.1, "float": summary, "lsb": summary,
-             "highlight_float": summary, "highlight_lsb": summary}
-    per_profile = {"truth": 0.1, "flat": 0.2, "gouraud": 0.1, "phong": 0.1}
-    return {
-        "schema_version": 1, "command": "shadelab bench --quick --out x", "quick": True,
-        "started_utc": "2026-01-01T00:00:00+00:00", "duration_s": 1.0,
-        "machine": {"cpu": "x", "cores": 2, "platform": "p", "python": "3.11", "numpy": "2"},
-        "gl": {"renderer": "llvmpipe", "timing": "wall"},
-        "settings": {"plan": "quick", "sizes": [[8, 8]], "warmup": 1, "repeats": 3, "passes": 1,
-                     "highlight_fraction": 0.1, "percentile": 99.0, "budgets_lsb": [1, 4, 16],
-                     "meshes_dir": None},
-        "truth": [{"case": "sphere", "kind": "analytic", "size": [8, 8], "covered_pixels": 30,
-                   "seconds": 0.1}],
-        "sweeps": [{"surface": "sphere", "mesh": "builtin:icosphere", "parameter":
-                    {"subdivisions": 1}, "faces": 80, "vertices": 80, "buffer_bytes": 100,
-                    "normal_source": "angle", "vertex_normal_error_deg": 0.0, "size": [8, 8],
-                    "mode": "flat", "time_ms": timing, "error": error}],
-        "programs": [], "specular_forms": [], "meshes": [],
-        "mach_bands": {"faces": 80, "row": 3, "edge_crossings": 2, "max_step": per_profile,
-                       "max_slope_jump": per_profile},
-        "answers": [{"surface": "sphere", "size": [8, 8], "criterion": "p99", "budget_lsb": 1,
-                     "best": None, "per_mode": {"flat": None, "gouraud": None, "phong": None}}],
-        "files": ["report.md"],
-    }
+def test_a_highlight_the_gpu_does_not_cover_counts():
+    covered = np.ones((4, 4), bool)
+    color = np.full((4, 4, 3), 0.4)
+    specular = np.zeros((4, 4))
+    specular[1, 1] = 1.0
+    face = np.zeros((4, 4), np.int32)
+    face[1, 1] = -1  # the GPU misses exactly the highlight pixel
+    gpu = color.copy()
+    gpu[1, 1] = 0.0
+    stats = error_stats(_frame(gpu, face), _truth(color, covered, specular))
+    assert stats["highlight_pixels"] == 1 and stats["highlight_lsb"]["max"] == 102
+    assert stats["lsb"]["max"] == 0  # the whole-surface statistic never sees it
 
 
-def test_schema_accepts_valid_results_and_names_each_violation():
-    good = _minimal_results()
-    assert validate(good) == []
-    bad = copy.deepcopy(good)
-    bad["sweeps"][0]["time_ms"]["median"] = float("nan")
-    bad["sweeps"][0]["mode"] = "wireframe"
-    del bad["machine"]["cores"]
-    bad["extra"] = 1
-    problems = validate(bad)
-    assert any("$.sweeps[0].time_ms.median: not a finite" in p for p in problems)
-    assert any("$.sweeps[0].mode: 'wireframe' not one of" in p for p in problems)
-    assert any("$.machine: missing required key 'cores'" in p for p in problems)
-    assert any("unexpected key 'extra'" in p for p in problems)
+def test_srgb_codes_are_exact():
+    """The fast sRGB 8-bit code equals rint(encode(x)·255) of the float64 formula; exactly at
+    a step (where the formula's own last-bit rounding decides) the code steps at the
+    threshold: the value above it gets the upper code, the one below the lower."""
+    x = np.linspace(-0.2, 1.2, 400_001)
+    exact = np.rint(srgb_encode(x) * 255).astype(np.uint8)
+    assert np.array_equal(to_srgb8(x), exact)
+    steps = srgb_decode((np.arange(255) + 0.5) / 255)
+    codes = np.arange(255)
+    assert np.array_equal(to_srgb8(np.nextafter(steps, 2)), codes + 1)
+    assert np.array_equal(to_srgb8(np.nextafter(steps, -1)), codes)
+    np.testing.assert_allclose(srgb_decode(srgb_encode(np.linspace(0, 1, 101))),
+                               np.linspace(0, 1, 101), atol=1e-12)
+    assert to_srgb8(np.array([0.0, 1.0, 0.0031308, np.nan])).tolist() == [0, 255, 10, 0]
+
+
+def test_luminance_weights_sum_to_one():
+    np.testing.assert_allclose(luminance(np.ones(3)), 1.0)
+    np.testing.assert_allclose(luminance(np.array([0.0, 1.0, 0.0])), 0.7152)

@@ -143,3 +143,66 @@ def test_vertices_off_the_analytic_surface_are_refused():
                            camera=Camera(eye=(0, 0, 3)), size=(8, 8))
     with pytest.raises(ShadelabError, match="off the analytic icosphere"):
         cast(prepared, frame_uniforms(prepared))
+
+
+# ----------------------------------------------------------------------- the bench's builtins
+
+
+def test_ellipsoid_truth_is_the_scaled_sphere_with_its_true_normals():
+    """A non-uniformly scaled builtin icosphere: every hit lies on x²/a² + y²/b² + z²/c² = 1
+    and its normal is the normalised gradient (x/a², y/b², z/c²), in world coordinates."""
+    from app.bench.cases import ELLIPSOID, ELLIPSOID_SCALE
+    from app.prepared import prepare_scene
+
+    prepared = prepare_scene(ELLIPSOID.scene(2, (48, 48)))
+    uniforms = frame_uniforms(prepared)
+    truth = cast(prepared, uniforms)
+    assert 0.2 < truth.covered.mean() < 0.8
+    view = uniforms.view
+    points = truth.position_view[truth.covered]
+    world = (points - view[:3, 3]) @ view[:3, :3]  # view -> world (rigid)
+    semi = np.asarray(ELLIPSOID_SCALE)
+    np.testing.assert_allclose(((world / semi) ** 2).sum(axis=1), 1.0, atol=1e-9)
+    gradient = world / semi ** 2
+    expected = unit(gradient) @ view[:3, :3].T
+    np.testing.assert_allclose(truth.normal_view[truth.covered], expected, atol=1e-9)
+
+
+def test_shading_cached_hits_equals_casting_and_refuses_another_camera():
+    from app.bench.cases import SPHERE
+    from app.bench.truth import shade_hits, surface_hits
+    from app.prepared import prepare_scene
+
+    prepared = prepare_scene(SPHERE.scene(1, (32, 32)))
+    uniforms = frame_uniforms(prepared)
+    hits = surface_hits(prepared, uniforms)
+    brighter = prepare_scene(SPHERE.scene(1, (32, 32), shininess=8.0))
+    direct = cast(brighter, frame_uniforms(brighter))
+    reshaded = shade_hits(hits, brighter, frame_uniforms(brighter))
+    assert np.array_equal(direct.color, reshaded.color)
+    assert np.array_equal(direct.specular, reshaded.specular)
+    moved = prepare_scene(SPHERE.scene(1, (32, 32), spin_deg=10.0))
+    with pytest.raises(ValueError, match="another camera"):
+        shade_hits(hits, moved, frame_uniforms(moved))
+    with pytest.raises(ValueError, match="another camera"):
+        shade_hits(hits, prepared, frame_uniforms(prepared, size=(16, 16)))
+
+
+@pytest.mark.parametrize("surface_name", ["sphere", "ellipsoid", "torus"])
+def test_exact_normals_are_the_analytic_ones_and_change_nothing_else(surface_name):
+    from app.bench import cases
+    from app.bench.truth import normal_error_degrees, with_exact_normals
+    from app.prepared import prepare_scene
+
+    surface = {"sphere": cases.SPHERE, "ellipsoid": cases.ELLIPSOID,
+               "torus": cases.TORUS}[surface_name]
+    prepared = prepare_scene(surface.scene(surface.values[2], (16, 16)))
+    exact = with_exact_normals(prepared)
+    (obj,), (exact_obj,) = prepared.objects, exact.objects
+    assert normal_error_degrees(obj)["max"] > 0.5  # the computed ones are estimates
+    # arccos of a dot product 1 - 2e-16 is 2e-8 rad = 1.2e-6 degrees: the floor of the measure
+    assert normal_error_degrees(exact_obj)["max"] < 1e-5
+    assert np.array_equal(obj.mesh.positions, exact_obj.mesh.positions)
+    assert np.array_equal(obj.layout.face_normal, exact_obj.layout.face_normal)
+    assert exact_obj.layout.face_count == obj.layout.face_count
+    assert exact_obj.mesh.normal_source == "exact"

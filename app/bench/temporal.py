@@ -1,0 +1,47 @@
+"""Popping: the object turned through small steps about one of its symmetry axes (so the true
+image stays the same), and how much each method's highlight peak moves and flickers from frame
+to frame (docs/bench.md#temporal). Gouraud's peak sits on whichever vertex is nearest the true
+peak, so it jumps as vertices pass under it; Phong's follows the true peak."""
+
+from __future__ import annotations
+
+import numpy as np
+
+PEAK_REGION = 0.5  # the peak's position: centroid of pixels at >= this fraction of its value
+
+
+def highlight_peak(specular_image: np.ndarray, covered: np.ndarray
+                   ) -> tuple[float, tuple[float, float]]:
+    """(peak value, (row, column) of the value-weighted centroid of the pixels within
+    PEAK_REGION of it) of a specular-only image (H, W, 3)."""
+    value = np.where(covered, specular_image.max(axis=2), 0.0).astype(np.float64)
+    peak = float(value.max())
+    if peak <= 0:
+        return 0.0, (np.nan, np.nan)
+    weights = np.where(value >= PEAK_REGION * peak, value, 0.0)
+    rows, cols = np.indices(value.shape)
+    total = weights.sum()
+    return peak, (float((rows * weights).sum() / total), float((cols * weights).sum() / total))
+
+
+def track_stats(peaks: list[float], positions: list[tuple[float, float]]) -> dict:
+    """Frame-to-frame statistics of a sequence: the spread of the peak value (LSB), the RMS
+    and largest step of the value (LSB) and of the position (pixels)."""
+    values = np.asarray(peaks) * 255.0
+    where = np.asarray(positions)
+    value_steps = np.diff(values)
+    moves = np.linalg.norm(np.diff(where, axis=0), axis=1)
+    return {"frames": len(values), "peak_mean_lsb": float(values.mean()),
+            "peak_std_lsb": float(values.std()),
+            "peak_step_rms_lsb": float(np.sqrt(np.mean(value_steps ** 2))),
+            "peak_step_max_lsb": float(np.abs(value_steps).max()),
+            "position_std_px": float(np.sqrt(where.var(axis=0).sum())),
+            "position_step_rms_px": float(np.sqrt(np.mean(moves ** 2))),
+            "position_step_max_px": float(moves.max())}
+
+
+def spin_angles(steps: int, edge_length: float, radius: float = 1.0) -> np.ndarray:
+    """`steps` angles (degrees) spanning two mean edge lengths at `radius` from the axis:
+    every vertex near the highlight passes under it about twice."""
+    span = np.degrees(2.0 * edge_length / radius)
+    return np.linspace(0.0, span, steps)
