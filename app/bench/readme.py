@@ -5,7 +5,6 @@ in the file changes)."""
 from __future__ import annotations
 
 import os
-import shutil
 from pathlib import Path
 
 from app.errors import ShadelabError
@@ -42,6 +41,7 @@ def update_readme(readme: Path, results: dict, headline: Path) -> None:
     from app.bench.report import readme_block
 
     figure = readme.parent / FIGURE
-    atomic_write(figure, lambda f: shutil.copyfileobj(headline.open("rb"), f))
+    picture = headline.read_bytes()
+    atomic_write(figure, lambda f: f.write(picture))
     text = replace_section(readme.read_text(encoding="utf-8"), readme_block(results))
     atomic_write(readme, lambda f: f.write(text.encode("utf-8")))

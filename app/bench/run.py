@@ -85,6 +85,7 @@ class Runner:
         self.covered: dict = {}  # config key -> the GPU's covered pixels
         self.samples: dict = {}  # config key -> Samples (the primary sweeps' schedules)
         self._planned_hits: set = set()
+        self._facts: dict = {}
         self.results = {"truth": [], "highlights": [], "sweeps": [], "mach_bands": [],
                         "temporal": [], "programs": [], "specular_forms": [], "meshes": []}
 
@@ -140,6 +141,16 @@ class Runner:
         self.base[surface.name, value, "computed"] = computed
         self.base[surface.name, value, "exact"] = with_exact_normals(computed)
 
+    def _mesh_facts(self, surface, value, normals) -> dict:
+        """Edge length and normal error of a tessellation (computed once: the finest mesh has
+        a million edges)."""
+        key = surface.name, value, normals
+        if key not in self._facts:
+            obj = self.base[key].objects[0]
+            self._facts[key] = {"edge_length": mean_edge_length(obj),
+                                "normal_error_deg": normal_error_degrees(obj)}
+        return self._facts[key]
+
     def _scene(self, surface, value, normals, size, placement, alpha) -> PreparedScene:
         scene = surface.scene(value, size, placement=placement, shininess=alpha)
         return same_geometry(self.base[surface.name, value, normals], scene)
@@ -191,12 +202,10 @@ class Runner:
     def _evaluate(self, surface, value, normals, size, placement, alpha, truth) -> None:
         prepared = self._scene(surface, value, normals, size, placement, alpha)
         uniforms = frame_uniforms(prepared, size=size)
-        obj = prepared.objects[0]
         shared = {"surface": surface.name, "placement": placement, "shininess": alpha,
                   "normals": normals, "mesh": surface.spec(value),
                   "parameter": {surface.parameter: value}, **geometry_cost(prepared),
-                  "edge_length": mean_edge_length(obj),
-                  "normal_error_deg": normal_error_degrees(obj), "size": list(size)}
+                  **self._mesh_facts(surface, value, normals), "size": list(size)}
         frames = {}
         for mode in MODE_NAMES:
             frame = frames[mode] = self.engine.render(prepared, uniforms, mode)
@@ -227,7 +236,8 @@ class Runner:
     def _temporal(self, surface: Surface, value: int) -> None:
         size = self.plan.temporal_size
         base = self.base[surface.name, value, "computed"]
-        angles = spin_angles(self.plan.temporal_steps, mean_edge_length(base.objects[0]))
+        angles = spin_angles(self.plan.temporal_steps,
+                             self._mesh_facts(surface, value, "computed")["edge_length"])
         tracks = {mode: ([], []) for mode in MODE_NAMES}
         for angle in angles:
             prepared = prepare_scene(surface.scene(value, size, spin_deg=float(angle)),

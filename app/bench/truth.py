@@ -1,11 +1,17 @@
-"""Ground truth: the true sphere and torus ray cast per pixel in float64, shaded exactly.
+"""Ground truth: the true sphere, ellipsoid and torus ray cast per pixel in float64, shaded
+exactly.
 
 Independent of any tessellation. Rays leave the eye through pixel centres (i + 0.5, j + 0.5)
 of the same perspective (frame_uniforms' float64 view and projection); the first hit of the
 analytic surface, with its true normal, is shaded by app/reference/shade.py's Lighting (the
 mirror of lighting.glsl) fed with the same view-space uniforms the GPU receives, in float64
 with the exact (log1p) specular power. The surface is intersected in the object's own file
-coordinates, so any affine model transform is honoured.
+coordinates, so any affine model transform is honoured: a builtin sphere under a non-uniform
+scale is an ellipsoid, with the ellipsoid's true normals (the inverse transpose).
+
+The steps are separate so a caller can reuse them: `surface_hits` (the geometry, once per
+camera and size), `shade_hits` (any lights and materials on those hits), `cast` (both);
+`with_exact_normals` gives a prepared scene the analytic vertex normals.
 """
 
 from __future__ import annotations
@@ -159,7 +165,8 @@ def surface_for(obj: PreparedObject) -> Sphere | Torus:
     are checked to lie on it, so a builtin that changes its conventions fails loudly."""
     spec = obj.spec.mesh
     if not spec.startswith("builtin:"):
-        raise ShadelabError("no analytic form (only builtin spheres and tori have one)", spec)
+        raise ShadelabError("no analytic form (only builtin spheres, scaled spheres and tori "
+                            "have one)", spec)
     name, params = _builtin(spec)
     points = file_positions(obj)
     if name in ("icosphere", "uvsphere"):
@@ -176,6 +183,15 @@ def surface_for(obj: PreparedObject) -> Sphere | Torus:
     if off > VERTEX_TOLERANCE * max(1.0, float(np.max(np.abs(points)))):
         raise ShadelabError(f"vertices lie up to {off:.3g} off the analytic {name}", spec)
     return surface
+
+
+def analytic_kind(obj: PreparedObject) -> str:
+    """"sphere", "ellipsoid" (a sphere under a non-uniform scale) or "torus"."""
+    surface = surface_for(obj)
+    if isinstance(surface, Torus):
+        return "torus"
+    stretch = np.linalg.svd(obj.model[:3, :3], compute_uv=False)
+    return "sphere" if np.ptp(stretch) <= 1e-12 * stretch.max() else "ellipsoid"
 
 
 # ----------------------------------------------------------------------- rays and shading

@@ -53,7 +53,7 @@ def test_timed_draws_use_the_lean_target_and_no_face_id_program(fresh_engine):
         assert isinstance(fbo.depth_attachment, moderngl.Renderbuffer)  # not a depth texture
     lean = fresh_engine.target(SIZE, 0, analysis=False)
     assert timer.framebuffers_used == {lean.fbo}
-    for key, s in samples.items():
+    for s in samples.values():
         summary = s.summary(timer.source)
         assert set(MEASURES) <= set(summary)
         for measure in MEASURES:

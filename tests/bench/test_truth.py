@@ -168,6 +168,18 @@ def test_ellipsoid_truth_is_the_scaled_sphere_with_its_true_normals():
     np.testing.assert_allclose(truth.normal_view[truth.covered], expected, atol=1e-9)
 
 
+def test_the_kind_of_analytic_surface_is_recognised_from_the_builtin_and_its_scale():
+    from app.bench.cases import ELLIPSOID, SPHERE, TORUS
+    from app.bench.truth import analytic_kind
+    from app.prepared import prepare_scene
+
+    kinds = [analytic_kind(prepare_scene(s.scene(1 if s is not TORUS else 8, (8, 8)))
+                           .objects[0]) for s in (SPHERE, ELLIPSOID, TORUS)]
+    assert kinds == ["sphere", "ellipsoid", "torus"]
+    turned = prepare_scene(SPHERE.scene(1, (8, 8), spin_deg=30.0)).objects[0]
+    assert analytic_kind(turned) == "sphere"  # a rotation is not a stretch
+
+
 def test_shading_cached_hits_equals_casting_and_refuses_another_camera():
     from app.bench.cases import SPHERE
     from app.bench.truth import shade_hits, surface_hits
