@@ -148,11 +148,11 @@ def pareto_front(points: list[tuple[float, float]]) -> list[int]:
     return front
 
 
-def describe_choice(choice: dict, parameter_name: str | None = None) -> str:
+def describe_choice(choice: dict, label: bool = True) -> str:
     (name, value), = choice["parameter"].items()
     t = choice["time_ms"]
-    return (f"{MODES[choice['mode']].label} at {parameter_name or name} {value} "
-            f"({choice['faces']:,} faces, {t['median']:.2f} ms "
+    who = f"{MODES[choice['mode']].label} at " if label else ""
+    return (f"{who}{name} {value} ({choice['faces']:,} faces, {t['median']:.2f} ms "
             f"[{t['ci_low']:.2f}–{t['ci_high']:.2f}])")
 
 
@@ -173,7 +173,7 @@ def answer_sentence(item: dict) -> str:
             continue
         label = MODES[mode].label
         others.append(f"{label} never does" if choice is None
-                      else f"cheapest {label}: {describe_choice(choice)}")
+                      else f"{label} needs {describe_choice(choice, label=False)}")
     if others:
         parts.append("; " + "; ".join(others))
     return "".join(parts) + "."

@@ -110,8 +110,9 @@ class Plan:
     shininess: tuple[float, ...]
     placements: tuple[str, ...]
     warmup: int  # untimed draws at the start of each visit
-    repeats: int  # timed runs per visit
-    passes: int  # visits of every configuration per schedule
+    repeats: int  # timed runs of each measure per visit
+    passes: int  # visits of every configuration per schedule (more passes of fewer runs
+    # give the bootstrap more independent clusters for the same cost)
     schedules: int  # independent schedules (the answer's repeatability)
     temporal_size: tuple[int, int]
     temporal_steps: int
@@ -133,10 +134,10 @@ FULL = Plan(
     name="full", surfaces=(SPHERE, ELLIPSOID, TORUS),
     sizes=((256, 256), (512, 512), (1024, 1024)), breadth_size=(256, 256),
     shininess=(8.0, 64.0, 512.0), placements=PLACEMENTS,
-    warmup=1, repeats=2, passes=4, schedules=2,
+    warmup=1, repeats=1, passes=4, schedules=2,
     temporal_size=(256, 256), temporal_steps=24,
     temporal_values={"sphere": 2, "torus": 16},
-    mach_level=1, program_level=5, specular_level=7,
+    mach_level=1, program_level=5, specular_level=6,
     specular_shininess=(32.0, 512.0, 4096.0, 20000.0),
     meshes=("bunny.off", "spot_triangulated.obj"), mesh_loop_levels=2)
 
@@ -144,7 +145,7 @@ QUICK = Plan(
     name="quick", surfaces=(_limit(SPHERE, 6), _limit(ELLIPSOID, 5), _limit(TORUS, 4)),
     sizes=((128, 128), (192, 192)), breadth_size=(128, 128),
     shininess=(8.0, 64.0, 512.0), placements=PLACEMENTS,
-    warmup=1, repeats=2, passes=3, schedules=2,
+    warmup=1, repeats=1, passes=3, schedules=2,
     temporal_size=(128, 128), temporal_steps=24,
     temporal_values={"sphere": 2, "torus": 16},
     mach_level=1, program_level=4, specular_level=5,

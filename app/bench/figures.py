@@ -25,6 +25,7 @@ from app.uniforms import frame_uniforms
 PALETTE = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 ZERO_FLOOR = 0.5  # an error of 0 LSB is drawn at 0.5 on the log axes
 HEATMAP_PIXELS = 256  # heat maps are averaged down to at most this many pixels a side
+CLIP_PERCENTILE = 99.5  # the heat maps' colour scale ends here (the rest saturates)
 DPI = 110
 
 
@@ -156,7 +157,7 @@ def error_vs_time(results: dict, path: Path, sizes) -> Path:
                                             f"{size[1]} (labels: tessellation)")))
     fig.suptitle("Error against cost on the lean target (no readback); dotted: the 1, 4 and 16 "
                  f"LSB budgets; 0 LSB drawn at {ZERO_FLOOR}", fontsize=10)
-    fig.canvas.draw()  # fix the layout before labels are measured
+    fig.get_layout_engine().execute(fig)  # fix the axes positions before labels are placed
     for ax, labels in pending:
         place_labels(ax, labels)
     return _save(fig, path)
@@ -255,15 +256,16 @@ def heatmaps(runner, surface: str, path: Path) -> Path:
     cells = heatmap_frames(runner, surface)
     maps = [(b, m, c, None if f is None else box_average(error_image(f, truth)))
             for b, m, c, f in cells]
-    finite = [np.nanmax(np.abs(e)) for *_, e in maps if e is not None and np.isfinite(e).any()]
-    vmax = max(2.0, max(finite, default=2.0))
+    values = np.concatenate([np.abs(e[np.isfinite(e)]) for *_, e in maps if e is not None]
+                            or [np.zeros(1)])
+    vmax = max(4.0, float(np.percentile(values, CLIP_PERCENTILE)))  # silhouettes saturate
     norm = SymLogNorm(linthresh=1.0, linscale=0.8, vmin=-vmax, vmax=vmax, base=10)
     shown = box_average(truth.color[..., 0]).shape
     zoom = max(1, HEATMAP_PIXELS // max(shown))
     cell_px = np.array(shown[::-1]) * zoom  # (width, height) in screen pixels
     columns, rows = 1 + len(MODES), len(BUDGETS_LSB)
-    pad_x, pad_y, top, left = 24, 44, 60, 16
-    width = left + columns * (cell_px[0] + pad_x) + 110
+    pad_x, pad_y, top, left = 24, 44, 70, 16
+    width = left + columns * (cell_px[0] + pad_x) + 150
     height = top + rows * (cell_px[1] + pad_y) + 10
     fig = plt.figure(figsize=(width / DPI, height / DPI), dpi=DPI)
 
@@ -291,12 +293,14 @@ def heatmaps(runner, surface: str, path: Path) -> Path:
                      f"{choice['faces']:,} faces, p99 {choice['union_p99_lsb']:.0f} / "
                      f"highlight {choice['highlight_p99_lsb']:.0f}", fontsize=7.5)
     if image is not None:
-        bar = fig.add_axes(((width - 80) / width, 0.15, 14 / width, 0.7))
-        fig.colorbar(image, cax=bar, label="GPU − truth, 8-bit LSB (red: too bright)")
+        bar = fig.add_axes(((width - 125) / width, 0.15, 14 / width, 0.7))
+        fig.colorbar(image, cax=bar, extend="both",
+                     label=f"GPU − truth, 8-bit LSB (red: too bright; ends at the "
+                           f"{CLIP_PERCENTILE:g}th percentile, ±{vmax:.0f})")
     size = runner.largest
     fig.suptitle(f"{surface} at {size[0]}x{size[1]}: each method's cheapest tessellation meeting "
                  f"each budget; signed error, {step}x{step} blocks averaged", fontsize=9,
-                 y=1 - 12 / height)
+                 y=1 - 8 / height, va="top")
     return _save(fig, path, tight=False)
 
 

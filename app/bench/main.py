@@ -124,7 +124,7 @@ def bench_main(args) -> int:
     results = runner.results
     written: list[str] = []
     for name, cost, draw in figures.jobs(runner):
-        work.add(cost, f"figure {name}", lambda d=draw: written.append(d(out).name))
+        work.add(cost, f"figure {name}", lambda d=draw: written.append(d(out).name), "figures")
     with progress_bar() as progress:
         work.run(progress)
     results.update(
@@ -135,6 +135,7 @@ def bench_main(args) -> int:
             "timing": "wall" if is_software(engine.renderer_string) else "gpu-timer"},
         settings=settings(plan, meshes_dir))
     results["files"] = [*written, "report.md", "results.json"]
+    results["phases_s"] = dict(work.seconds)
     results["duration_s"] = time.perf_counter() - started
     problems = validate(results)
     if problems:  # a bug in the bench, not bad input: fail loudly, write nothing more

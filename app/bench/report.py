@@ -218,7 +218,36 @@ def _convergence_section(results: dict) -> list[str]:
         lines += _table(["α", "lobe s = 1/(2√α)", "measured half-max width (rad)",
                          "√(2/α)", "predicted first asymptotic tessellation", "measured",
                          "h per tessellation", "Gouraud local orders"], rows)
+        lines += [_regime_sentence(g) for g in regime] + [""]
     return lines
+
+
+def _regime_sentence(g: dict) -> str:
+    """What the numbers say for one shininess: the edges against the lobe before and after
+    the predicted crossover, and Gouraud's local orders there."""
+    values, h, orders = g["parameters"], g["edge_length"], g["local_orders"]
+    width = g["measured_half_max_width"]
+    if g["predicted"] is None:
+        return (f"- α = {g['shininess']:g}: even the finest edges ({h[-1]:.3f}) span more than "
+                f"√(2/α) = {g['crossover_angle']:.3f}: the sweep never leaves the "
+                "pre-asymptotic regime.")
+    k = values.index(g["predicted"])
+
+    def order_at(i):  # the local order from tessellation i - 1 to i
+        return "–" if i < 1 or orders[i - 1] is None else f"{orders[i - 1]:.2f}"
+
+    before = (f"at {values[k - 1]} the edges span {h[k - 1]:.3f} rad"
+              + (f", {h[k - 1] / width:.1f}x the half-maximum width {width:.3f}" if width
+                 else "") + f", and Gouraud's error falls at order {order_at(k - 1)}; "
+              if k > 0 else "")
+    agree = (g["measured"] is not None
+             and abs(values.index(g["measured"]) - k) <= 1)
+    return (f"- α = {g['shininess']:g}: {before}at {values[k]} they span {h[k]:.3f} < √(2/α) "
+            f"= {g['crossover_angle']:.3f} (order {order_at(k)}, then "
+            f"{', '.join(order_at(i) for i in range(k + 1, len(values))) or 'nothing finer'}); "
+            f"measured start of the O(h²) regime: "
+            f"{g['measured'] if g['measured'] is not None else 'beyond the sweep'} — "
+            f"{'within one tessellation of the prediction' if agree else 'not where predicted'}.")
 
 
 def _cost_section(results: dict) -> list[str]:
@@ -385,6 +414,8 @@ def render_report(results: dict) -> str:
         f"{results['started_utc']}, took {results['duration_s']:.1f} s",
         f"- Machine: {machine_line(results)}",
         f"- GL renderer: {results['gl']['renderer']} (timing: {results['gl']['timing']})",
+        "- Where the time went: " + ", ".join(f"{name} {seconds:.0f} s" for name, seconds
+                                               in results["phases_s"].items()),
         f"- {NO_DEVICE}", "",
         "## The answer", "",
         f"Cheapest method and tessellation meeting each budget ({', '.join(map(str, BUDGETS_LSB))}"

@@ -100,7 +100,7 @@ class Runner:
                 faces = self._faces_estimate(surface, value)
                 self.work.add(costs.cost_prepare(faces) * 3,
                               f"{surface.name} {surface.parameter}={value}: mesh and normals",
-                              lambda s=surface, v=value: self._prepare(s, v))
+                              lambda s=surface, v=value: self._prepare(s, v), "meshes")
             for size in self.plan.sizes:
                 self._add_sweep(surface, size, PRIMARY_PLACEMENT, PRIMARY_SHININESS)
             for placement in self.plan.placements:
@@ -116,16 +116,16 @@ class Runner:
                 for size in self.plan.sizes:
                     for pass_index in range(self.plan.passes):
                         self._add_timing_pass(surface, size, schedule, pass_index)
-        self.work.add(2.0, "specialised and general programs", self._programs)
-        self.work.add(2.0, "stable and naive specular", self._specular_forms)
+        self.work.add(2.0, "specialised and general programs", self._programs, "programs")
+        self.work.add(2.0, "stable and naive specular", self._specular_forms, "specular forms")
         for path in self.mesh_files:
             state = {}
             self.work.add(8.0, f"mesh {path.name}: Loop-subdivided stand-in truth",
                           lambda p=path, st=state: st.update(case=mesh_case(
-                              p, self.plan.mesh_loop_levels, self.cache)))
+                              p, self.plan.mesh_loop_levels, self.cache)), "stand-in meshes")
             self.work.add(3.0, f"mesh {path.name}: methods against the stand-in",
-                          lambda st=state: self._mesh(st["case"]))
-        self.work.add(0.5, "answers, cost model, convergence", self._derive)
+                          lambda st=state: self._mesh(st["case"]), "stand-in meshes")
+        self.work.add(0.5, "answers, cost model, convergence", self._derive, "derived")
         return self.work
 
     @staticmethod
@@ -162,11 +162,12 @@ class Runner:
             self._planned_hits.add((surface.name, tuple(size)))
             self.work.add(costs.cost_truth(pixels, surface.name),
                           f"{surface.name} {size[0]}x{size[1]}: ground truth",
-                          lambda: self._cast(surface, size))
+                          lambda: self._cast(surface, size), "truth")
         state = {}
         self.work.add(costs.cost_truth(pixels, "shade") / 3,
                       f"{surface.name} {placement} α={alpha:g}: shading the truth",
-                      lambda: state.update(truth=self._shade(surface, size, placement, alpha)))
+                      lambda: state.update(truth=self._shade(surface, size, placement, alpha)),
+                      "truth")
         for value in surface.values:
             faces = self._faces_estimate(surface, value)
             for normals in NORMALS:
@@ -174,11 +175,12 @@ class Runner:
                               f"{surface.name} {surface.parameter}={value} {size[0]}x{size[1]} "
                               f"{placement} α={alpha:g} {normals} normals",
                               lambda v=value, n=normals: self._evaluate(
-                                  surface, v, n, size, placement, alpha, state["truth"]))
+                                  surface, v, n, size, placement, alpha, state["truth"]),
+                              "error frames")
         if tuple(size) == tuple(self.largest) and (placement, alpha) == (
                 PRIMARY_PLACEMENT, PRIMARY_SHININESS):
             self.work.add(0.01, "", lambda: self.artifacts.truths.__setitem__(
-                surface.name, state["truth"]))
+                surface.name, state["truth"]), "truth")
 
     def _cast(self, surface: Surface, size) -> None:
         start = time.perf_counter()
@@ -231,7 +233,7 @@ class Runner:
         self.work.add(self.plan.temporal_steps * 3 * costs.cost_frame(size[0] * size[1], faces),
                       f"{surface.name} {surface.parameter}={value}: turning "
                       f"{self.plan.temporal_steps} steps",
-                      lambda: self._temporal(surface, value))
+                      lambda: self._temporal(surface, value), "temporal")
 
     def _temporal(self, surface: Surface, value: int) -> None:
         size = self.plan.temporal_size
@@ -278,7 +280,7 @@ class Runner:
                       f"pass {pass_index + 1}/{self.plan.passes}",
                       lambda: self.timer.schedule(self._configs(surface, size), passes=1,
                                                   seed=seed, samples=self.samples,
-                                                  schedule_index=schedule))
+                                                  schedule_index=schedule), "timing")
 
     def _time(self, configs: list[Config]) -> dict:
         samples: dict = {}

@@ -7,6 +7,7 @@ Costs are rough seconds on llvmpipe; only their proportions matter for the bar.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -16,14 +17,17 @@ class Job:
     cost: float
     description: str
     run: Callable[[], object]
+    phase: str  # what the seconds are reported under (truth, error frames, timing, ...)
 
 
 @dataclass
 class Work:
     jobs: list[Job] = field(default_factory=list)
+    seconds: dict = field(default_factory=dict)  # phase -> wall seconds spent, once run
 
-    def add(self, cost: float, description: str, run: Callable[[], object]) -> None:
-        self.jobs.append(Job(max(float(cost), 1e-3), description, run))
+    def add(self, cost: float, description: str, run: Callable[[], object],
+            phase: str = "other") -> None:
+        self.jobs.append(Job(max(float(cost), 1e-3), description, run, phase))
 
     @property
     def total(self) -> float:
@@ -35,7 +39,10 @@ class Work:
         for job in self.jobs:
             if progress is not None:
                 progress.update(task, description=job.description)
+            start = time.perf_counter()
             job.run()
+            self.seconds[job.phase] = (self.seconds.get(job.phase, 0.0)
+                                       + time.perf_counter() - start)
             if progress is not None:
                 progress.advance(task, job.cost)
 
