@@ -24,11 +24,12 @@ from app.bench.report import render_report
 from app.bench.run import Runner
 from app.bench.schema import validate
 from app.bench.stand_in import mesh_files
-from app.bench.timing import is_software
 from app.bench.uncertainty import BOOTSTRAP_RESAMPLES, CONFIDENCE
 from app.bench.work import progress_bar
 from app.errors import ShadelabError
+from app.gpu.drivers import is_software
 from app.io import atomic_write
+from app.machine import cpu_name, usable_cores
 from app.prepared import MeshCache
 
 MESHES_ENV = "SHADELAB_MESHES"  # where the shared test meshes are; default ../shared/meshes
@@ -39,22 +40,6 @@ def default_meshes_dir() -> Path | None:
         return Path(os.environ[MESHES_ENV])
     candidate = Path(__file__).resolve().parents[2].parent / "shared" / "meshes"
     return candidate if candidate.is_dir() else None
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
-def usable_cores() -> int:
-    if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))
-    return int(os.cpu_count() or 1)
 
 
 def load_average() -> list[float]:

@@ -22,17 +22,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from app.bench.uncertainty import median_interval
+from app.gpu.drivers import is_software
 from app.gpu.renderer import Renderer
 from app.layout import Layout
-from app.scene import MAX_LIGHTS
+from app.limits import MAX_LIGHTS
 from app.uniforms import FrameUniforms
 
-SOFTWARE_RENDERERS = ("llvmpipe", "softpipe", "swrast", "lavapipe", "swiftshader")
 MEASURES = ("draw", "draw_readback")
-
-
-def is_software(renderer: str) -> bool:
-    return any(name in renderer.lower() for name in SOFTWARE_RENDERERS)
 
 
 def general_uniforms(uniforms: FrameUniforms) -> FrameUniforms:

@@ -18,7 +18,7 @@ from app.bench.answer import meets
 from app.bench.readme import END, START, check_readme, update_readme
 from app.bench.schema import validate
 from app.errors import ShadelabError
-from tests.conftest import REPO
+from tests.paths import REPO
 
 QUICK_LIMIT_S = 240  # --quick is documented to take under a minute on 2 cores: 4x is a hang
 FIGURES = {"headline.png", "error_vs_time.png", "convergence.png", "mach_bands.png",
