@@ -45,10 +45,13 @@ def regions(frame: Frame, truth: TruthImage) -> Regions:
 
 
 def _largest_channel(diff: np.ndarray) -> np.ndarray:
-    """Per pixel (last axis: channels), the channel difference of largest magnitude, with its
-    sign."""
-    index = np.argmax(np.abs(diff), axis=-1)[..., None]
-    return np.take_along_axis(diff, index, axis=-1)[..., 0]
+    """Per pixel (rows: pixels, columns: channels), the channel difference of largest
+    magnitude, with its sign (a tie between +e and -e reads +e)."""
+    columns = [diff[:, c] for c in range(diff.shape[1])]  # elementwise beats a short-axis max
+    high, low = columns[0], columns[0]
+    for column in columns[1:]:
+        high, low = np.maximum(high, column), np.minimum(low, column)
+    return np.where(-low > high, low, high)
 
 
 def signed_errors(frame: Frame, truth: TruthImage, where: np.ndarray) -> dict[str, np.ndarray]:
@@ -56,10 +59,15 @@ def signed_errors(frame: Frame, truth: TruthImage, where: np.ndarray) -> dict[st
     (unclamped intensity, and `float_channels`), `lsb` (GL's 8-bit output against the truth
     rounded as GL rounds) and `srgb` (both sRGB-encoded, 8-bit). Outside the GPU's coverage
     the GPU side is the background its target was cleared to."""
-    gpu = frame.color[where].astype(np.float64)
-    float_diff = gpu - truth.color[where]
-    lsb_diff = frame.color8[where].astype(np.int16) - truth.color8[where].astype(np.int16)
-    srgb_diff = to_srgb8(gpu).astype(np.int16) - truth.srgb8[where].astype(np.int16)
+    index = np.flatnonzero(where)  # one gather per image instead of one mask each
+
+    def rows(image):
+        return image.reshape(-1, image.shape[-1])[index]
+
+    gpu = rows(frame.color).astype(np.float64)
+    float_diff = gpu - rows(truth.color)
+    lsb_diff = rows(frame.color8).astype(np.int16) - rows(truth.color8).astype(np.int16)
+    srgb_diff = to_srgb8(gpu).astype(np.int16) - rows(truth.srgb8).astype(np.int16)
     return {"float": _largest_channel(float_diff), "lsb": _largest_channel(lsb_diff),
             "srgb": _largest_channel(srgb_diff), "float_channels": float_diff, "gpu": gpu}
 

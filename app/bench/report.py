@@ -414,8 +414,9 @@ def render_report(results: dict) -> str:
         f"{results['started_utc']}, took {results['duration_s']:.1f} s",
         f"- Machine: {machine_line(results)}",
         f"- GL renderer: {results['gl']['renderer']} (timing: {results['gl']['timing']})",
-        "- Where the time went: " + ", ".join(f"{name} {seconds:.0f} s" for name, seconds
-                                               in results["phases_s"].items()),
+        "- Where the time went (wall / CPU seconds; CPU counts llvmpipe's threads): "
+        + ", ".join(f"{name} {t['wall']:.0f} / {t['cpu']:.0f}"
+                    for name, t in results["phases_s"].items()),
         f"- {NO_DEVICE}", "",
         "## The answer", "",
         f"Cheapest method and tessellation meeting each budget ({', '.join(map(str, BUDGETS_LSB))}"

@@ -23,7 +23,7 @@ class Job:
 @dataclass
 class Work:
     jobs: list[Job] = field(default_factory=list)
-    seconds: dict = field(default_factory=dict)  # phase -> wall seconds spent, once run
+    seconds: dict = field(default_factory=dict)  # phase -> {"wall", "cpu"} seconds, once run
 
     def add(self, cost: float, description: str, run: Callable[[], object],
             phase: str = "other") -> None:
@@ -39,10 +39,11 @@ class Work:
         for job in self.jobs:
             if progress is not None:
                 progress.update(task, description=job.description)
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.process_time()
             job.run()
-            self.seconds[job.phase] = (self.seconds.get(job.phase, 0.0)
-                                       + time.perf_counter() - start)
+            spent = self.seconds.setdefault(job.phase, {"wall": 0.0, "cpu": 0.0})
+            spent["wall"] += time.perf_counter() - start
+            spent["cpu"] += time.process_time() - cpu  # this process, llvmpipe's threads too
             if progress is not None:
                 progress.advance(task, job.cost)
 
