@@ -294,9 +294,12 @@ def heatmaps(runner, surface: str, path: Path) -> Path:
                      f"highlight {choice['highlight_p99_lsb']:.0f}", fontsize=7.5)
     if image is not None:
         bar = fig.add_axes(((width - 125) / width, 0.15, 14 / width, 0.7))
-        fig.colorbar(image, cax=bar, extend="both",
-                     label=f"GPU − truth, 8-bit LSB (red: too bright; ends at the "
-                           f"{CLIP_PERCENTILE:g}th percentile, ±{vmax:.0f})")
+        steps = [b for b in (1, 2, 4, 8, 16, 32, 64, 128) if b < vmax] + [vmax]
+        ticks = sorted({0.0, *steps, *(-b for b in steps)})
+        colorbar = fig.colorbar(image, cax=bar, extend="both", ticks=ticks,
+                                label=f"GPU − truth, 8-bit LSB (red: too bright; ends at "
+                                      f"the {CLIP_PERCENTILE:g}th percentile, ±{vmax:.0f})")
+        colorbar.ax.set_yticklabels([f"{t:+.0f}" if t else "0" for t in ticks])
     size = runner.largest
     fig.suptitle(f"{surface} at {size[0]}x{size[1]}: each method's cheapest tessellation meeting "
                  f"each budget; signed error, {step}x{step} blocks averaged", fontsize=9,

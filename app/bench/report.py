@@ -296,7 +296,7 @@ def _temporal_section(results: dict) -> list[str]:
         f"{first['span_deg']:.1f}° (two mean edge lengths), at {_size(first['size'])}; the true "
         "image does not change, so every movement is the method's. The specular term alone "
         "is rendered; its peak value (8-bit LSB) and the position of the centroid of the "
-        "pixels within half of it.")
+        "pixels within half of it connected to the brightest one.")
     return [intro, "", *_table(["surface", "tess.", "faces", "method", "peak spread (std, LSB)",
                                 "peak step RMS, LSB", "largest peak step", "position step "
                                 "RMS, px", "largest position step, px"], rows),

@@ -7,18 +7,24 @@ from __future__ import annotations
 
 import numpy as np
 
-PEAK_REGION = 0.5  # the peak's position: centroid of pixels at >= this fraction of its value
+PEAK_REGION = 0.5  # the peak's position: centroid of the pixels at >= this fraction of its
+# value that are connected to the brightest one (a surface can have several highlights: the
+# torus has one on each side of the tube; their common centroid would jump between them)
 
 
 def highlight_peak(specular_image: np.ndarray, covered: np.ndarray
                    ) -> tuple[float, tuple[float, float]]:
-    """(peak value, (row, column) of the value-weighted centroid of the pixels within
+    """(peak value, (row, column) of the value-weighted centroid of the connected region within
     PEAK_REGION of it) of a specular-only image (H, W, 3)."""
+    from scipy import ndimage
+
     value = np.where(covered, specular_image.max(axis=2), 0.0).astype(np.float64)
     peak = float(value.max())
     if peak <= 0:
         return 0.0, (np.nan, np.nan)
-    weights = np.where(value >= PEAK_REGION * peak, value, 0.0)
+    labels, _ = ndimage.label(value >= PEAK_REGION * peak)
+    brightest = labels[np.unravel_index(np.argmax(value), value.shape)]
+    weights = np.where(labels == brightest, value, 0.0)
     rows, cols = np.indices(value.shape)
     total = weights.sum()
     return peak, (float((rows * weights).sum() / total), float((cols * weights).sum() / total))

@@ -60,5 +60,6 @@ def test_track_statistics_on_a_known_sequence():
     image = np.zeros((5, 5, 3))
     image[1, 3] = 1.0
     image[1, 2] = 0.6
+    image[4, 0] = 0.9  # a second highlight, not connected to the brightest one
     peak, (row, col) = highlight_peak(image, np.ones((5, 5), bool))
     assert peak == 1.0 and row == 1.0 and col == pytest.approx((3 * 1.0 + 2 * 0.6) / 1.6)
