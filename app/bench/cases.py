@@ -132,12 +132,12 @@ def _limit(surface: Surface, count: int) -> Surface:
 
 FULL = Plan(
     name="full", surfaces=(SPHERE, ELLIPSOID, TORUS),
-    sizes=((256, 256), (512, 512), (1024, 1024)), breadth_size=(256, 256),
+    sizes=((256, 256), (1024, 1024)), breadth_size=(256, 256),
     shininess=(8.0, 64.0, 512.0), placements=PLACEMENTS,
     warmup=1, repeats=1, passes=4, schedules=2,
     temporal_size=(256, 256), temporal_steps=24,
     temporal_values={"sphere": 2, "torus": 16},
-    mach_level=1, program_level=5, specular_level=6,
+    mach_level=1, program_level=5, specular_level=5,
     specular_shininess=(32.0, 512.0, 4096.0, 20000.0),
     meshes=("bunny.off", "spot_triangulated.obj"), mesh_loop_levels=2)
 

@@ -286,18 +286,20 @@ def _breadth_section(results: dict) -> list[str]:
 
 
 def _temporal_section(results: dict) -> list[str]:
-    rows = [[t["surface"], _value(t), f"{t['faces']:,}", MODES[t["mode"]].label,
+    rows = [[t["surface"], _value(t), f"{t['faces']:,}", f"{t['span_deg']:.1f}°",
+             MODES[t["mode"]].label,
              f"{t['peak_std_lsb']:.2f}", f"{t['peak_step_rms_lsb']:.2f}",
              f"{t['peak_step_max_lsb']:.2f}", f"{t['position_step_rms_px']:.2f}",
              f"{t['position_step_max_px']:.2f}"] for t in results["temporal"]]
     first = results["temporal"][0] if results["temporal"] else None
     intro = "" if first is None else (
-        f"The object turned about its symmetry axis in {first['frames']} steps over "
-        f"{first['span_deg']:.1f}° (two mean edge lengths), at {_size(first['size'])}; the true "
+        f"The object turned about its symmetry axis in {first['frames']} steps spanning two "
+        f"mean edge lengths (the turn column), at {_size(first['size'])}; the true "
         "image does not change, so every movement is the method's. The specular term alone "
         "is rendered; its peak value (8-bit LSB) and the position of the centroid of the "
         "pixels within half of it connected to the brightest one.")
-    return [intro, "", *_table(["surface", "tess.", "faces", "method", "peak spread (std, LSB)",
+    return [intro, "", *_table(["surface", "tess.", "faces", "turn", "method",
+                                "peak spread (std, LSB)",
                                 "peak step RMS, LSB", "largest peak step", "position step "
                                 "RMS, px", "largest position step, px"], rows),
             "![temporal](temporal.png)", ""]

@@ -177,10 +177,15 @@ class Runner:
                               lambda v=value, n=normals: self._evaluate(
                                   surface, v, n, size, placement, alpha, state["truth"]),
                               "error frames")
-        if tuple(size) == tuple(self.largest) and (placement, alpha) == (
-                PRIMARY_PLACEMENT, PRIMARY_SHININESS):
-            self.work.add(0.01, "", lambda: self.artifacts.truths.__setitem__(
-                surface.name, state["truth"]), "truth")
+        keep = tuple(size) == tuple(self.largest) and (placement, alpha) == (
+            PRIMARY_PLACEMENT, PRIMARY_SHININESS)
+
+        def done():  # the heat maps need the largest primary truth; the others can go
+            if keep:
+                self.artifacts.truths[surface.name] = state["truth"]
+            state.clear()
+
+        self.work.add(0.01, "", done, "truth")
 
     def _cast(self, surface: Surface, size) -> None:
         start = time.perf_counter()
