@@ -15,6 +15,7 @@ from PIL import Image
 
 from app.compare import FACE_MISMATCH_MIN, MAX_LSB
 from app.reference.render import ReferenceEngine
+from app.shading import MODE_NAMES
 from tests.cli_util import REPO, assert_clean_error, run_cli
 
 pytestmark = pytest.mark.gl
@@ -33,7 +34,7 @@ def test_table_on_the_default_scene_agrees_and_exits_0():
     header, columns, *rows = result.stdout.strip().splitlines()
     assert "default.toml" in header and "192x108" in header and "GL: " in header
     assert columns.split()[:2] == ["mode", "covered"]
-    assert [row.split()[0] for row in rows] == ["flat", "gouraud", "phong"]
+    assert [row.split()[0] for row in rows] == list(MODE_NAMES)
     for row in rows:
         assert row.split()[-1] == "ok", row
         assert int(row.split()[1]) > 1000  # covered pixels: the comparison saw the objects
@@ -48,7 +49,7 @@ def test_json_has_the_documented_fields(tmp_path):
     assert report["scene"].endswith("sphere.toml") and report["size"] == [128, 128]
     assert report["renderer"]  # the GL_RENDERER and GL_VERSION strings
     assert {"attribute_abs", "eval_abs", "equal8_share", "max_lsb"} <= set(report["tolerances"])
-    assert [r["mode"] for r in report["results"]] == ["flat", "gouraud", "phong"]
+    assert [r["mode"] for r in report["results"]] == list(MODE_NAMES)
     for r in report["results"]:
         assert set(r) == RESULT_FIELDS
         assert r["failures"] == [] and r["covered"] == r["covered_reference"] > 1000
@@ -61,11 +62,19 @@ def test_out_writes_one_heat_map_per_mode(tmp_path):
     result = run_cli("compare", SPHERE, "--size", "96x64", "--out", out)
     assert result.returncode == 0, result.stderr
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["flat-error.png", "gouraud-error.png", "phong-error.png"]
+    assert names == sorted(f"{mode}-error.png" for mode in MODE_NAMES)
     for name in names:
         image = np.asarray(Image.open(out / name))
         assert image.shape == (64, 96, 3)
         assert len(np.unique(image.reshape(-1, 3), axis=0)) > 2  # background plus errors
+
+
+def test_the_specular_model_option_is_compared_too():
+    result = run_cli("compare", SPHERE, "--size", "96x64", "--mode", "phong",
+                     "--specular-model", "blinn", "--json")
+    assert result.returncode == 0, result.stderr
+    report = json.loads(result.stdout)
+    assert report["ok"] and [r["mode"] for r in report["results"]] == ["phong"]
 
 
 def test_mode_single_compares_one_mode():

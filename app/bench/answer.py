@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from app.bench.metrics import BUDGETS_LSB
 from app.bench.uncertainty import Interval
-from app.shading import MODES
+from app.shading import CLASSIC, MODES
 
 CRITERIA = ("strict", "surface")
 
@@ -86,7 +86,7 @@ def answers(sweeps: list[dict], timings: dict, schedules: int, budgets=BUDGETS_L
             for budget in budgets:
                 best, ties = _pick(group, timings, budget, criterion)
                 per_mode = {}
-                for mode in MODES:
+                for mode in CLASSIC:
                     mine, _ = _pick([r for r in group if r["mode"] == mode], timings, budget,
                                     criterion)
                     per_mode[mode] = None if mine is None else _choice(by_key[mine],

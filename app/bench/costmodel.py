@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.bench.uncertainty import least_squares
-from app.shading import MODES
+from app.shading import CLASSIC
 
 TERMS = ("a_ms", "b_ms_per_face", "c_ms_per_pixel")
 
@@ -28,7 +28,7 @@ def fit_cost_model(timings: list[dict]) -> dict:
     """Per method: the coefficients and their standard errors, the fit's relative residual,
     and the prediction for the held-out configuration against its measured interval."""
     out = {}
-    for mode in MODES:
+    for mode in CLASSIC:
         records = [r for r in timings if r["mode"] == mode]
         if len(records) < 5:
             continue

@@ -19,10 +19,9 @@ from app.bench.mach import MACH_SIGMA_DEG, angle_profile, curvature_response
 from app.bench.metrics import BUDGETS_LSB, error_image
 from app.frame import assert_finite
 from app.io import atomic_write
-from app.shading import MODES
+from app.shading import CLASSIC, MODES
 from app.uniforms import frame_uniforms
 
-PALETTE = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b")
 ZERO_FLOOR = 0.5  # an error of 0 LSB is drawn at 0.5 on the log axes
 HEATMAP_PIXELS = 256  # heat maps are averaged down to at most this many pixels a side
 CLIP_PERCENTILE = 99.5  # the heat maps' colour scale ends here (the rest saturates)
@@ -30,7 +29,7 @@ DPI = 110
 
 
 def color(mode: str) -> str:
-    return PALETTE[list(MODES).index(mode) % len(PALETTE)]
+    return MODES[mode].color
 
 
 def _pyplot():
@@ -103,7 +102,7 @@ def strict_error(record: dict) -> float:
 
 def _time_panel(ax, records, timings, title):
     points, labels = [], []
-    for mode in MODES:
+    for mode in CLASSIC:
         mine = sorted((r for r in records if r["mode"] == mode), key=lambda r: r["faces"])
         if not mine:
             continue
@@ -200,7 +199,7 @@ def convergence_figure(results: dict, path: Path) -> Path:
             ax.set_title(f"{surface}: {metric.replace('_', ' ')}", fontsize=9)
             ax.grid(True, alpha=0.2)
     handles = [Line2D([], [], color=color(m), marker="o", ms=3, label=MODES[m].label)
-               for m in MODES]
+               for m in CLASSIC]
     handles += [Line2D([], [], color="k", ls="-", label="computed normals"),
                 Line2D([], [], color="k", ls="--", label="exact normals"),
                 Line2D([], [], color="grey", ls=(0, (1, 2)), label="O(h) guide"),
@@ -263,7 +262,7 @@ def heatmaps(runner, surface: str, path: Path) -> Path:
     shown = box_average(truth.color[..., 0]).shape
     zoom = max(1, HEATMAP_PIXELS // max(shown))
     cell_px = np.array(shown[::-1]) * zoom  # (width, height) in screen pixels
-    columns, rows = 1 + len(MODES), len(BUDGETS_LSB)
+    columns, rows = 1 + len(CLASSIC), len(BUDGETS_LSB)
     pad_x, pad_y, top, left = 24, 44, 70, 16
     width = left + columns * (cell_px[0] + pad_x) + 150
     height = top + rows * (cell_px[1] + pad_y) + 10
@@ -281,7 +280,7 @@ def heatmaps(runner, surface: str, path: Path) -> Path:
     ax.set_axis_off()
     image = None
     for budget, mode, choice, error in maps:
-        ax = axes_at(BUDGETS_LSB.index(budget), 1 + list(MODES).index(mode))
+        ax = axes_at(BUDGETS_LSB.index(budget), 1 + CLASSIC.index(mode))
         ax.set_axis_off()
         if error is None:
             ax.text(0.5, 0.5, f"{MODES[mode].label}:\nno tessellation\nmeets {budget} LSB",
@@ -368,7 +367,7 @@ def temporal_figure(runner, path: Path) -> Path:
     fig, axes = plt.subplots(2, len(surfaces), squeeze=False, layout="constrained",
                              figsize=(5.0 * len(surfaces), 6.0))
     for col, surface in enumerate(surfaces):
-        for mode in MODES:
+        for mode in CLASSIC:
             if (surface, mode) not in tracks:
                 continue
             peaks, positions, angles = tracks[surface, mode]

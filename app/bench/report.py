@@ -7,7 +7,7 @@ from app.bench.answer import CRITERIA, answer_sentence
 from app.bench.cases import PRIMARY_PLACEMENT, PRIMARY_SHININESS
 from app.bench.convergence import ASYMPTOTIC_ORDER, FIT_LEVELS
 from app.bench.metrics import BUDGETS_LSB
-from app.shading import MODES
+from app.shading import CLASSIC, MODES
 
 NO_DEVICE = ("No hardware GPU was available to this run: every time here is Mesa llvmpipe, a "
              "software rasteriser on the CPU cores listed. On a hardware GPU the costs differ "
@@ -103,7 +103,7 @@ def _answer_tables(results: dict) -> list[str]:
                      *["–" if c is None else f"{_value(c)} ({c['time_ms']['median']:.2f} ms)"
                        for c in a["per_mode"].values()]])
     return _table(["surface", "light", "α", "size", "criterion", "budget LSB", "cheapest",
-                   "tied", *[f"cheapest {MODES[m].label}" for m in MODES]], rows)
+                   "tied", *[f"cheapest {MODES[m].label}" for m in CLASSIC]], rows)
 
 
 def _criteria_section(results: dict) -> list[str]:
@@ -308,7 +308,7 @@ def _temporal_section(results: dict) -> list[str]:
 def _mach_section(results: dict) -> list[str]:
     rows = []
     for m in results["mach_bands"]:
-        for name in ("truth", *MODES):
+        for name in ("truth", *CLASSIC):
             response = m["response"][name]
             artefact = m["artefact"].get(name)
             rows.append([_size(m["size"]), f"{m['pixels_per_sigma']:.1f}", m["edges_used"],

@@ -30,7 +30,7 @@ from app.bench.truth import (
 from app.bench.work import Work
 from app.frame import assert_finite
 from app.prepared import MeshCache, PreparedScene, prepare_scene
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC
 from app.uniforms import frame_uniforms
 
 NORMALS = ("computed", "exact")  # the mesh's own vertex normals; the analytic ones
@@ -214,7 +214,7 @@ class Runner:
                   "parameter": {surface.parameter: value}, **geometry_cost(prepared),
                   **self._mesh_facts(surface, value, normals), "size": list(size)}
         frames = {}
-        for mode in MODE_NAMES:
+        for mode in CLASSIC:
             frame = frames[mode] = self.engine.render(prepared, uniforms, mode)
             assert_finite(frame)
             record = {**shared, "mode": mode, "covered_pixels": int((frame.face >= 0).sum()),
@@ -245,12 +245,12 @@ class Runner:
         base = self.base[surface.name, value, "computed"]
         angles = spin_angles(self.plan.temporal_steps,
                              self._mesh_facts(surface, value, "computed")["edge_length"])
-        tracks = {mode: ([], []) for mode in MODE_NAMES}
+        tracks = {mode: ([], []) for mode in CLASSIC}
         for angle in angles:
             prepared = prepare_scene(surface.scene(value, size, spin_deg=float(angle)),
                                      self.cache)
             uniforms = frame_uniforms(prepared, size=size, term_view="specular")
-            for mode in MODE_NAMES:
+            for mode in CLASSIC:
                 frame = self.engine.render(prepared, uniforms, mode)
                 assert_finite(frame)
                 peak, where = highlight_peak(frame.color, frame.face >= 0)
@@ -271,7 +271,7 @@ class Runner:
             prepared = self.base[surface.name, value, "computed"]
             uniforms = frame_uniforms(prepared, size=size)
             configs += [Config((surface.name, tuple(size), value, mode), prepared, uniforms, mode)
-                        for mode in MODE_NAMES]
+                        for mode in CLASSIC]
         return configs
 
     def _add_timing_pass(self, surface, size, schedule, pass_index) -> None:
@@ -300,8 +300,8 @@ class Runner:
         uniforms = frame_uniforms(prepared)
         variants = (("specialised", False), ("general", True))
         times = self._time([Config((mode, variant), prepared, uniforms, mode, general)
-                            for mode in MODE_NAMES for variant, general in variants])
-        for mode in MODE_NAMES:
+                            for mode in CLASSIC for variant, general in variants])
+        for mode in CLASSIC:
             images = {}
             for variant, general in variants:
                 drawn = general_uniforms(uniforms) if general else uniforms
@@ -357,8 +357,8 @@ class Runner:
                                       "size": list(size),
                                       "covered_pixels": int(truth.covered.sum()),
                                       "seconds": time.perf_counter() - start})
-        times = self._time([Config(mode, case.coarse, uniforms, mode) for mode in MODE_NAMES])
-        for mode in MODE_NAMES:
+        times = self._time([Config(mode, case.coarse, uniforms, mode) for mode in CLASSIC])
+        for mode in CLASSIC:
             frame = self.engine.render(case.coarse, uniforms, mode)
             assert_finite(frame)
             self.results["meshes"].append({

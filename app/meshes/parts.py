@@ -59,10 +59,14 @@ class RawMesh:
 
     @property
     def positions(self) -> np.ndarray:
+        if len(self.parts) == 1:  # no copy of a single part's arrays
+            return np.asarray(self.parts[0].positions)
         return np.concatenate([part.positions for part in self.parts])
 
     @property
     def faces(self) -> np.ndarray:
+        if len(self.parts) == 1:
+            return np.asarray(self.parts[0].faces, np.int64)
         offsets = np.cumsum([0] + [len(part.positions) for part in self.parts[:-1]])
         return np.concatenate([np.asarray(part.faces, np.int64) + offset
                                for part, offset in zip(self.parts, offsets, strict=True)])
@@ -76,6 +80,22 @@ class RawMesh:
         return np.concatenate([np.full((len(part.positions), 3), np.nan)
                                if part.normals is None else np.asarray(part.normals, np.float64)
                                for part in self.parts])
+
+
+@dataclass(frozen=True)
+class PartSummary:
+    """What `shadelab info` reports of one part of a file."""
+
+    name: str
+    faces: int  # triangles, as read (before zero-area ones are dropped)
+    vertices: int
+    material: FileMaterial | None
+    vertex_colors: bool
+
+
+def part_summaries(raw: RawMesh) -> tuple[PartSummary, ...]:
+    return tuple(PartSummary(part.name, len(part.faces), len(part.positions), part.material,
+                             part.colors is not None) for part in raw.parts)
 
 
 def single_part(positions, faces, normals=None, colors=None) -> RawMesh:

@@ -1,9 +1,9 @@
 """The viewer's state machine: what is shown and the edited scene; no GL, no window.
 
 Every action returns an Effect saying what the front end must redo: SCENE (the Scene changed:
-restage it, cheap), MESH (a mesh must be re-prepared: crease angle, normal weighting), or a
-one-off request (reset the camera, reload, screenshot, quit). Drawing happens every frame
-anyway, so pure display toggles return Effect.NONE.
+restage it, cheap), MESH (a mesh's normals and layout must be redone: crease angle, normal
+weighting), or a one-off request (reset the camera, reload, screenshot, quit). Drawing happens
+every frame anyway, so pure display toggles return Effect.NONE.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 from app.limits import MAX_SHININESS
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.scene import NORMAL_SOURCES, Light, Material, Scene, SceneObject
-from app.shading import MODE_NAMES, SPECULAR_FORMS, TERM_VIEWS
+from app.shading import MODE_NAMES, SPECULAR_FORMS, SPECULAR_MODELS, TERM_VIEWS
 
 SHININESS_STEP = 1.25  # + and - multiply or divide by this
 CREASE_STEP = 5.0  # degrees per [ or ]
@@ -27,7 +27,7 @@ LIGHT_ORBIT_DEGREES_PER_SECOND = 45.0
 class Effect(enum.Flag):
     NONE = 0
     SCENE = enum.auto()  # lights, materials or options changed: restage the prepared scene
-    MESH = enum.auto()  # a mesh must be re-prepared (the layout vertex count may change)
+    MESH = enum.auto()  # normals and layout redone (the layout vertex count may change)
     RESET_CAMERA = enum.auto()
     RELOAD = enum.auto()
     SCREENSHOT = enum.auto()
@@ -73,6 +73,10 @@ class ViewerState:
             return self.set_term_view(views[(views.index(self.term_view) + 1) % len(views)])
         if action == "two_sided":
             return self.set_two_sided(not self.scene.render.two_sided)
+        if action == "specular_model":
+            model = self.scene.render.specular_model
+            return self.set_specular_model(
+                SPECULAR_MODELS[(SPECULAR_MODELS.index(model) + 1) % len(SPECULAR_MODELS)])
         if action in ("shininess_up", "shininess_down"):
             return self.scale_shininess(SHININESS_STEP if action == "shininess_up"
                                         else 1 / SHININESS_STEP)
@@ -132,9 +136,14 @@ class ViewerState:
             raise ValueError(f"unknown specular form {form!r}")
         return self._edit_render(specular=form)
 
+    def set_specular_model(self, model: str) -> Effect:
+        if model not in SPECULAR_MODELS:
+            raise ValueError(f"unknown specular model {model!r}")
+        return self._edit_render(specular_model=model)
+
     def set_crease_angle(self, degrees: float, index: int | None = None) -> Effect:
         """Object `index`'s crease angle (None: every object's), clamped to [0, 180]; the
-        meshes are re-prepared."""
+        normals and layouts are redone."""
         angle = float(min(180.0, max(0.0, degrees)))
         self._edit_objects(index, lambda obj: replace(obj, crease_angle=angle))
         return Effect.SCENE | Effect.MESH

@@ -12,9 +12,9 @@ from app.bench.answer import (
     schedules_agree,
 )
 from app.bench.uncertainty import Interval
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC
 
-FIRST, SECOND, THIRD = MODE_NAMES[:3]
+FIRST, SECOND, THIRD = CLASSIC[:3]
 
 
 def test_overlapping_intervals_tie_and_separated_ones_do_not():

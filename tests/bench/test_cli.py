@@ -18,6 +18,7 @@ from app.bench.answer import meets
 from app.bench.readme import END, START, check_readme, update_readme
 from app.bench.schema import validate
 from app.errors import ShadelabError
+from app.shading import CLASSIC
 from tests.paths import REPO
 
 QUICK_LIMIT_S = 240  # --quick is documented to take under a minute on 2 cores: 4x is a hang
@@ -66,6 +67,7 @@ def test_quick_results_validate_and_are_finite(quick_run):
     assert json.loads(run.stdout) == results  # --json prints the same document
     numbers = list(_numbers(results))
     assert numbers and all(math.isfinite(x) for x in numbers)
+    assert {r["mode"] for r in results["sweeps"]} == set(CLASSIC)
     assert {r["surface"] for r in results["sweeps"]} == {"sphere", "ellipsoid", "torus"}
     assert {r["normals"] for r in results["sweeps"]} == {"computed", "exact"}
     assert {r["shininess"] for r in results["sweeps"]} == {8.0, 64.0, 512.0}

@@ -16,12 +16,12 @@ from app.bench.convergence import (
 from app.bench.metrics import error_stats
 from app.bench.truth import cast, with_exact_normals
 from app.prepared import prepare_scene
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC
 from app.uniforms import frame_uniforms
 
 SIZE = (256, 256)
 LEVELS = (3, 4, 5, 6)
-FLAT, PHONG = MODE_NAMES[0], MODE_NAMES[-1]  # the table's first (constant) and last methods
+FLAT, PHONG = CLASSIC[0], CLASSIC[-1]  # the constant and the per-pixel method
 # Bands: flat's error is the facet's constant against a varying truth, O(h); Phong's is the
 # interpolated normal's, O(h²). The measured orders (256², levels 3-6, exact normals) were
 # 0.9-1.0 and 1.9-2.0; the bands leave room for the pixel sampling of the finest levels.

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from app.bench.costmodel import fit_cost_model, held_out
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC
 
 
 def _timings(a, b, c, noise=0.0, seed=0):
     rng = np.random.default_rng(seed)
     out = []
-    for mode in MODE_NAMES:
+    for mode in CLASSIC:
         for size in (128, 256, 512):
             for faces in (20, 80, 320, 1280, 5120, 20480):
                 covered = int(0.4 * size * size)
@@ -27,7 +27,7 @@ def _timings(a, b, c, noise=0.0, seed=0):
 
 def test_exact_timings_give_back_the_coefficients_and_predict_the_held_out_one():
     model = fit_cost_model(_timings(0.5, 2e-3, 4e-5))
-    assert set(model) == set(MODE_NAMES)
+    assert set(model) == set(CLASSIC)
     for fit in model.values():
         assert fit["a_ms"] == pytest.approx(0.5, rel=1e-6)
         assert fit["b_ms_per_face"] == pytest.approx(2e-3, rel=1e-6)

@@ -10,7 +10,7 @@ from app.bench.cases import SPHERE
 from app.bench.mach import curvature_response, mach_band_stats
 from app.bench.truth import cast
 from app.prepared import prepare_scene
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC
 from app.uniforms import frame_uniforms
 
 SIGMA = np.radians(4.0)
@@ -52,7 +52,7 @@ def two_sizes(bench_engine):
     for size in ((256, 256), (512, 512)):
         prepared = prepare_scene(SPHERE.scene(1, size))
         uniforms = frame_uniforms(prepared)
-        frames = {mode: bench_engine.render(prepared, uniforms, mode) for mode in MODE_NAMES}
+        frames = {mode: bench_engine.render(prepared, uniforms, mode) for mode in CLASSIC}
         out[size] = mach_band_stats(cast(prepared, uniforms), frames)
     return out
 
@@ -60,9 +60,9 @@ def two_sizes(bench_engine):
 def test_every_method_has_a_measure_and_flat_bands_most(two_sizes):
     stats = two_sizes[256, 256]
     assert stats["edges_used"] >= 8
-    artefact = {mode: stats["artefact"][mode]["median"] for mode in MODE_NAMES}
+    artefact = {mode: stats["artefact"][mode]["median"] for mode in CLASSIC}
     assert all(value > 0 for value in artefact.values()), artefact
-    flat, gouraud, phong = (artefact[m] for m in MODE_NAMES)
+    flat, gouraud, phong = (artefact[m] for m in CLASSIC)
     assert flat > gouraud > phong, artefact
 
 
@@ -70,6 +70,6 @@ def test_the_measure_does_not_depend_on_the_resolution(two_sizes):
     """Measured: medians agree within 5 % (Gouraud, Phong) and 15 % (flat, whose steps fall
     at a pixel boundary); the old per-pixel slope jump changed 4x between 256² and 1024²."""
     low, high = two_sizes[256, 256], two_sizes[512, 512]
-    for mode, tolerance in zip(MODE_NAMES, (0.25, 0.1, 0.15), strict=True):
+    for mode, tolerance in zip(CLASSIC, (0.25, 0.1, 0.15), strict=True):
         a, b = low["artefact"][mode]["median"], high["artefact"][mode]["median"]
         assert abs(a - b) <= tolerance * max(a, b), (mode, a, b)

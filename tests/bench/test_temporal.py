@@ -11,11 +11,11 @@ from app.bench.convergence import mean_edge_length
 from app.bench.temporal import highlight_peak, spin_angles, track_stats
 from app.bench.truth import cast
 from app.prepared import prepare_scene
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC
 from app.uniforms import frame_uniforms
 
 SIZE = (128, 128)
-GOURAUD, PHONG = MODE_NAMES[1], MODE_NAMES[2]
+GOURAUD, PHONG = CLASSIC[1], CLASSIC[2]
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import pytest
 from app.bench.cases import SPHERE
 from app.bench.timing import MEASURES, Config, Timer
 from app.prepared import prepare_scene
-from app.shading import MODE_NAMES
+from app.shading import CLASSIC
 from app.uniforms import frame_uniforms
 
 SIZE = (64, 64)
@@ -30,10 +30,10 @@ def _configs(general=False):
     for value in (1, 2):
         prepared = prepare_scene(SPHERE.scene(value, SIZE))
         uniforms = frame_uniforms(prepared)
-        configs += [Config((value, mode), prepared, uniforms, mode) for mode in MODE_NAMES]
+        configs += [Config((value, mode), prepared, uniforms, mode) for mode in CLASSIC]
     if general:
         configs.append(Config("general", configs[0].prepared, configs[0].uniforms,
-                              MODE_NAMES[-1], general=True))
+                              CLASSIC[-1], general=True))
     return configs
 
 
