@@ -370,16 +370,15 @@ def temporal_figure(runner, path: Path) -> Path:
         for mode in CLASSIC:
             if (surface, mode) not in tracks:
                 continue
-            peaks, positions, angles = tracks[surface, mode]
-            where = np.asarray(positions)
-            moved = np.linalg.norm(where - where[0], axis=1)
+            peaks, positions, angles, true_peak = tracks[surface, mode]
+            moved = np.linalg.norm(np.asarray(positions) - np.asarray(true_peak), axis=1)
             axes[0][col].plot(angles, np.asarray(peaks) * 255, "o-", ms=2.5, lw=1,
                               color=color(mode), label=MODES[mode].label)
             axes[1][col].plot(angles, moved, "o-", ms=2.5, lw=1, color=color(mode),
                               label=MODES[mode].label)
         axes[0][col].set_title(f"{surface} turned about its axis", fontsize=9)
         axes[0][col].set_ylabel("highlight peak, 8-bit LSB")
-        axes[1][col].set_ylabel("peak position moved, px")
+        axes[1][col].set_ylabel("distance from the true peak, px")
         axes[1][col].set_xlabel("turn, degrees")
         for ax in axes[:, col]:
             ax.grid(True, alpha=0.2)

@@ -287,21 +287,23 @@ def _breadth_section(results: dict) -> list[str]:
 
 def _temporal_section(results: dict) -> list[str]:
     rows = [[t["surface"], _value(t), f"{t['faces']:,}", f"{t['span_deg']:.1f}°",
-             MODES[t["mode"]].label,
+             MODES[t["mode"]].label, f"{t['true_peak_lsb']:.1f}", f"{t['peak_mean_lsb']:.1f}",
              f"{t['peak_std_lsb']:.2f}", f"{t['peak_step_rms_lsb']:.2f}",
              f"{t['peak_step_max_lsb']:.2f}", f"{t['position_step_rms_px']:.2f}",
-             f"{t['position_step_max_px']:.2f}"] for t in results["temporal"]]
+             f"{t['position_step_max_px']:.2f}", f"{t['distance_from_true_rms_px']:.2f}"]
+            for t in results["temporal"]]
     first = results["temporal"][0] if results["temporal"] else None
     intro = "" if first is None else (
         f"The object turned about its symmetry axis in {first['frames']} steps spanning two "
         f"mean edge lengths (the turn column), at {_size(first['size'])}; the true "
         "image does not change, so every movement is the method's. The specular term alone "
-        "is rendered; its peak value (8-bit LSB) and the position of the centroid of the "
-        "pixels within half of it connected to the brightest one.")
-    return [intro, "", *_table(["surface", "tess.", "faces", "turn", "method",
-                                "peak spread (std, LSB)",
+        "is rendered; the highlight nearest the true peak (its connected pixels within half of "
+        "its peak) gives the peak value (8-bit LSB, the truth's beside it) and position.")
+    return [intro, "", *_table(["surface", "tess.", "faces", "turn", "method", "true peak",
+                                "mean peak", "peak spread (std, LSB)",
                                 "peak step RMS, LSB", "largest peak step", "position step "
-                                "RMS, px", "largest position step, px"], rows),
+                                "RMS, px", "largest position step, px",
+                                "distance from the true peak, RMS px"], rows),
             "![temporal](temporal.png)", ""]
 
 

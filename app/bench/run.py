@@ -22,6 +22,7 @@ from app.bench.stand_in import MeshCase, mesh_case
 from app.bench.temporal import highlight_peak, spin_angles, track_stats
 from app.bench.timing import Config, Timer, general_uniforms, geometry_cost
 from app.bench.truth import (
+    cast,
     normal_error_degrees,
     shade_hits,
     surface_hits,
@@ -246,6 +247,10 @@ class Runner:
         angles = spin_angles(self.plan.temporal_steps,
                              self._mesh_facts(surface, value, "computed")["edge_length"])
         tracks = {mode: ([], []) for mode in CLASSIC}
+        # the true image is the same at every turn (a symmetry axis): its peak, once
+        still = prepare_scene(surface.scene(value, size), self.cache)
+        truth = cast(still, frame_uniforms(still, size=size))
+        true_peak = np.unravel_index(np.argmax(truth.specular), truth.specular.shape)
         for angle in angles:
             prepared = prepare_scene(surface.scene(value, size, spin_deg=float(angle)),
                                      self.cache)
@@ -253,16 +258,17 @@ class Runner:
             for mode in CLASSIC:
                 frame = self.engine.render(prepared, uniforms, mode)
                 assert_finite(frame)
-                peak, where = highlight_peak(frame.color, frame.face >= 0)
+                peak, where = highlight_peak(frame.color, frame.face >= 0, near=true_peak)
                 tracks[mode][0].append(peak)
                 tracks[mode][1].append(where)
         for mode, (peaks, positions) in tracks.items():
-            self.artifacts.temporal[surface.name, mode] = (peaks, positions, angles)
+            self.artifacts.temporal[surface.name, mode] = (peaks, positions, angles, true_peak)
             self.results["temporal"].append({
                 "surface": surface.name, "mesh": surface.spec(value),
                 "parameter": {surface.parameter: value}, "faces": base.face_count,
                 "size": list(size), "mode": mode, "span_deg": float(angles[-1]),
-                **track_stats(peaks, positions)})
+                "true_peak_lsb": 255.0 * truth.specular_peak,
+                **track_stats(peaks, positions, true_peak)})
 
     # ------------------------------------------------------------------ timing
     def _configs(self, surface: Surface, size) -> list[Config]:

@@ -7,34 +7,46 @@ from __future__ import annotations
 
 import numpy as np
 
-PEAK_REGION = 0.5  # the peak's position: centroid of the pixels at >= this fraction of its
-# value that are connected to the brightest one (a surface can have several highlights: the
-# torus has one on each side of the tube; their common centroid would jump between them)
+PEAK_REGION = 0.5  # a highlight: the connected pixels at >= this fraction of its peak value
 
 
-def highlight_peak(specular_image: np.ndarray, covered: np.ndarray
+def highlight_peak(specular_image: np.ndarray, covered: np.ndarray, near=None
                    ) -> tuple[float, tuple[float, float]]:
-    """(peak value, (row, column) of the value-weighted centroid of the connected region within
-    PEAK_REGION of it) of a specular-only image (H, W, 3)."""
+    """(peak value, (row, column) of the value-weighted centroid) of one highlight of a
+    specular-only image (H, W, 3): the connected region within PEAK_REGION of its own peak
+    that comes nearest the pixel `near` (the true peak), else the brightest. A surface can
+    have several highlights of nearly equal height (the torus has one on each side of the
+    tube); following the brightest would jump between them."""
     from scipy import ndimage
 
     value = np.where(covered, specular_image.max(axis=2), 0.0).astype(np.float64)
     peak = float(value.max())
     if peak <= 0:
         return 0.0, (np.nan, np.nan)
-    labels, _ = ndimage.label(value >= PEAK_REGION * peak)
-    brightest = labels[np.unravel_index(np.argmax(value), value.shape)]
-    weights = np.where(labels == brightest, value, 0.0)
+    labels, count = ndimage.label(value >= PEAK_REGION * peak)
+    if near is None:
+        chosen = labels[np.unravel_index(np.argmax(value), value.shape)]
+    else:
+        rows, cols = np.nonzero(labels)
+        distance = np.hypot(rows - near[0], cols - near[1])
+        chosen = labels[rows[np.argmin(distance)], cols[np.argmin(distance)]]
+    region = labels == chosen
+    weights = np.where(region, value, 0.0)
     rows, cols = np.indices(value.shape)
     total = weights.sum()
-    return peak, (float((rows * weights).sum() / total), float((cols * weights).sum() / total))
+    return (float(value[region].max()),
+            (float((rows * weights).sum() / total), float((cols * weights).sum() / total)))
 
 
-def track_stats(peaks: list[float], positions: list[tuple[float, float]]) -> dict:
+def track_stats(peaks: list[float], positions: list[tuple[float, float]],
+                true_position=None) -> dict:
     """Frame-to-frame statistics of a sequence: the spread of the peak value (LSB), the RMS
-    and largest step of the value (LSB) and of the position (pixels)."""
+    and largest step of the value (LSB) and of the position (pixels); and, given the true
+    peak's position, the RMS distance from it."""
     values = np.asarray(peaks) * 255.0
     where = np.asarray(positions)
+    off = (np.linalg.norm(where - np.asarray(true_position), axis=1)
+           if true_position is not None else np.zeros(len(where)))
     value_steps = np.diff(values)
     moves = np.linalg.norm(np.diff(where, axis=0), axis=1)
     return {"frames": len(values), "peak_mean_lsb": float(values.mean()),
@@ -43,7 +55,8 @@ def track_stats(peaks: list[float], positions: list[tuple[float, float]]) -> dic
             "peak_step_max_lsb": float(np.abs(value_steps).max()),
             "position_std_px": float(np.sqrt(where.var(axis=0).sum())),
             "position_step_rms_px": float(np.sqrt(np.mean(moves ** 2))),
-            "position_step_max_px": float(moves.max())}
+            "position_step_max_px": float(moves.max()),
+            "distance_from_true_rms_px": float(np.sqrt(np.mean(off ** 2)))}
 
 
 def spin_angles(steps: int, edge_length: float, radius: float = 1.0) -> np.ndarray:
