@@ -7,20 +7,38 @@ import sys
 from app.errors import ShadelabError
 from app.io import check_output_path
 from app.outputs import panel_names, write_frames
-from app.rendering import render_modes
-from app.shading import CLASSIC, SPECULAR_MODELS
+from app.render_options import check_samples
+from app.rendering import render_modes, requested_panels
+
+
+def check_render_arguments(args) -> None:
+    """Refuse contradictory or missing outputs before any work (exit status 2)."""
+    check_samples(args.samples, args.engine)  # before anything is loaded
+    if args.output is not None and args.out_dir is not None:
+        raise ShadelabError("give -o OUT (one output file) or --out-dir DIR (a folder for "
+                            "many), not both")
+    if args.output is None and args.out_dir is None:
+        raise ShadelabError("render needs -o OUT (one input) or --out-dir DIR (any number "
+                            "of inputs)")
+    if args.output is not None and len(args.paths) > 1:
+        raise ShadelabError(f"{len(args.paths)} inputs need --out-dir DIR (-o names one "
+                            "output file)")
+    if args.output is not None and args.jobs is not None:
+        raise ShadelabError("--jobs needs --out-dir DIR (one input renders in one process)")
 
 
 def render_main(args) -> int:
+    check_render_arguments(args)
+    if args.out_dir is not None:
+        from app.batch import batch_main
+
+        return batch_main(args)
     out = check_output_path(args.output)
-    if args.engine == "numpy" and args.samples:
-        raise ShadelabError("--samples needs --engine gl (the reference renders no MSAA)")
-    modes = list(CLASSIC) if args.mode == "all" else [args.mode]
-    models = (list(SPECULAR_MODELS) if args.specular_model == "all"
-              else [args.specular_model])
+    modes, models = requested_panels(args.mode, args.specular_model)
     # A PNG needs only GL's 8-bit image: the lean target skips the float, id and depth reads.
     analysis = out.suffix.lower() != ".png"
-    prepared, frames = render_modes(args.path, modes, args.size, args.engine, args.samples,
+    path = args.paths[0] if args.paths else None
+    prepared, frames = render_modes(path, modes, args.size, args.engine, args.samples,
                                     analysis, models)
     write_frames(out, prepared, frames, args.engine)
     w, h = frames[0].size

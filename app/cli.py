@@ -1,22 +1,30 @@
 """The ``shadelab`` command line: argparse subcommands, each handled by a lazily imported module.
 
-Only argparse and the error type are imported here, so ``shadelab info`` and
-``shadelab render`` never load window or plotting code.
+Only argparse, the error type and the small argument checks the API shares (app/inputs.py,
+app/render_options.py) are imported here, so ``shadelab info`` and ``shadelab render`` never
+load window or plotting code.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
+import signal
 import sys
+import threading
 
 from app.errors import ShadelabError
-from app.limits import MAX_IMAGE_SIDE
+from app.inputs import MAX_INPUT_ENV, input_limit_override, parse_megabytes
+from app.limits import DEFAULT_MAX_INPUT_MB
+from app.render_options import check_samples, check_size
 from app.shading import MODE_NAMES, SPECULAR_MODELS
 
 EXIT_BAD_INPUT = 2
 EXIT_INTERNAL = 3
+EXIT_BROKEN_PIPE = 128 + signal.SIGPIPE  # 141, what a shell reports for a tool SIGPIPE ended
+EXIT_TERMINATED = 128 + signal.SIGTERM
 
 
 class _Parser(argparse.ArgumentParser):
@@ -46,10 +54,7 @@ def parse_size(text: str) -> tuple[int, int]:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT, got {text!r}") from None
-    if not (0 < w <= MAX_IMAGE_SIDE and 0 < h <= MAX_IMAGE_SIDE):
-        raise argparse.ArgumentTypeError(f"size must be 1..{MAX_IMAGE_SIDE} on each side, got "
-                                         f"{text!r}")
-    return w, h
+    return _checked(check_size, (w, h))
 
 
 def parse_samples(text: str) -> int:
@@ -57,14 +62,44 @@ def parse_samples(text: str) -> int:
         n = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if n < 0 or n > 16 or (n & (n - 1)):
-        raise argparse.ArgumentTypeError(f"samples must be 0 or a power of two up to 16, got {n}")
+    return _checked(check_samples, n)
+
+
+def parse_jobs(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 1 <= n <= 256:
+        raise argparse.ArgumentTypeError(f"jobs must be 1..256, got {n}")
     return n
 
 
-def _path_arg(p):
-    p.add_argument("path", nargs="?", default=None,
-                   help="scene .toml, mesh file or builtin:NAME (default: the bundled scene)")
+def _checked(check, value):
+    """The API's own check, its message as argparse's (the same words in both places)."""
+    try:
+        return check(value)
+    except ShadelabError as exc:
+        raise argparse.ArgumentTypeError(exc.detail) from None
+
+
+def parse_input_mb(text: str) -> float:
+    return _checked(lambda value: parse_megabytes(value, None), text)
+
+
+def _path_arg(p, required: bool = False):
+    if required:
+        p.add_argument("path", help="mesh file, builtin:NAME or scene .toml")
+    else:
+        p.add_argument("path", nargs="?", default=None,
+                       help="scene .toml, mesh file or builtin:NAME (default: the bundled scene)")
+    _max_input_arg(p)
+
+
+def _max_input_arg(p):
+    p.add_argument("--max-input-mb", type=parse_input_mb, default=None, metavar="MB",
+                   help=f"refuse input files larger than this (default {DEFAULT_MAX_INPUT_MB}, "
+                        f"or {MAX_INPUT_ENV})")
 
 
 def _specular_model_arg(p, *extra):
@@ -97,9 +132,19 @@ def build_parser() -> argparse.ArgumentParser:
     _specular_model_arg(p)
     p.set_defaults(handler="app.viewer.window:view_main")
 
-    p = sub.add_parser("render", help="render to .png, .npz or .npy without a window")
-    _path_arg(p)
-    p.add_argument("-o", "--output", required=True, help="output file: .png, .npz or .npy")
+    p = sub.add_parser("render", help="render to .png, .npz or .npy without a window",
+                       description="One input to one file (-o), or any number of inputs "
+                       "to one PNG each in a folder (--out-dir), rendered by --jobs worker "
+                       "processes.")
+    p.add_argument("paths", nargs="*", metavar="PATH",
+                   help="scene .toml, mesh file or builtin:NAME (default: the bundled scene); "
+                   "with --out-dir any number, and glob patterns are expanded")
+    _max_input_arg(p)
+    p.add_argument("-o", "--output", default=None, help="output file: .png, .npz or .npy")
+    p.add_argument("--out-dir", default=None, metavar="DIR",
+                   help="write DIR/<name>.<mode>.png for every input (created if missing)")
+    p.add_argument("--jobs", type=parse_jobs, default=None, metavar="N",
+                   help="worker processes for --out-dir (default: the usable cores)")
     p.add_argument("--mode", choices=(*MODE_NAMES, "all"), default=None,
                    help="shading method (default: the scene's); all = the classic methods "
                    "side by side")
@@ -129,32 +174,94 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(handler="app.bench.main:bench_main")
 
     p = sub.add_parser("info", help="mesh statistics and layout efficiency")
-    p.add_argument("path", help="mesh file, builtin:NAME or scene .toml")
+    _path_arg(p, required=True)
     p.add_argument("--json", action="store_true")
     p.set_defaults(handler="app.info:info_main")
     return parser
 
 
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that cleanup (temporary files) runs as for Ctrl-C."""
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """While a command runs, SIGTERM raises Terminated (the default action would kill the
+    process on the spot and leave its temporary files behind)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminated(signum, frame):
+        raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _say(line: str) -> None:
+    """One line on stderr; a closed stderr is no reason for a traceback."""
+    try:
+        print(line, file=sys.stderr)
+    except (BrokenPipeError, OSError, ValueError):
+        pass
+
+
+def _quiet_stdout() -> None:
+    """The reader of our stdout went away (`| head -1`): point stdout at /dev/null, so the
+    interpreter's final flush does not report a BrokenPipeError either."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    with _sigterm_raises():
+        try:
+            args = build_parser().parse_args(argv)
+            status = _run(args)
+            sys.stdout.flush()  # here, where a closed pipe can still be handled
+            return status
+        except BrokenPipeError:
+            # Like a C tool killed by SIGPIPE (a shell reports 141), silently: the reader
+            # asked for no more (`shadelab info FILE | head -1`).
+            _quiet_stdout()
+            return EXIT_BROKEN_PIPE
+        except Terminated:
+            _say("shadelab: terminated")
+            return EXIT_TERMINATED
+
+
+def _run(args) -> int:
     module_name, func_name = args.handler.split(":")
     try:
-        handler = getattr(importlib.import_module(module_name), func_name)
-        return int(handler(args) or 0)
+        with input_limit_override(getattr(args, "max_input_mb", None)):
+            handler = getattr(importlib.import_module(module_name), func_name)
+            return int(handler(args) or 0)
     except ShadelabError as exc:
-        print(f"shadelab: error: {exc}", file=sys.stderr)
+        _say(f"shadelab: error: {exc}")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
-        print("shadelab: interrupted", file=sys.stderr)
+        _say("shadelab: interrupted")
         return 130
-    except MemoryError:
-        print("shadelab: error: out of memory", file=sys.stderr)
+    except MemoryError:  # the loaders name their file; this is the rest (a huge render...)
+        path = getattr(args, "path", None)
+        _say(f"shadelab: error: {path}: out of memory" if path else
+             "shadelab: error: out of memory")
         return EXIT_BAD_INPUT
+    except (BrokenPipeError, Terminated):
+        raise
     except Exception as exc:  # a bug, not bad input: say so in one line (tests look for it)
         if os.environ.get("SHADELAB_DEBUG"):
             raise
-        print(f"shadelab: internal error: {type(exc).__name__}: {exc} "
-              "(run with SHADELAB_DEBUG=1 for the traceback)", file=sys.stderr)
+        _say(f"shadelab: internal error: {type(exc).__name__}: {exc} "
+             "(run with SHADELAB_DEBUG=1 for the traceback)")
         return EXIT_INTERNAL
 
 

@@ -143,13 +143,18 @@ def _output_folder(path) -> Path | None:
 
     if not path:
         return None
+    from app.io import check_name_length
+    from app.paths import os_error_text
+
     out = Path(path)
+    check_name_length(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
         raise ShadelabError("--out must be a folder, and this is a file", out) from None
     except OSError as exc:
-        raise ShadelabError(f"cannot create the --out folder: {exc.strerror}", out) from None
+        raise ShadelabError(f"cannot create the --out folder: {os_error_text(exc)}",
+                            out) from None
     return out
 
 
@@ -159,12 +164,14 @@ def compare_main(args) -> int:
     from app.io import write_png
     from app.loading import load
     from app.prepared import MeshCache, prepare_scene
+    from app.render_options import check_reference_size
     from app.shading import MODE_NAMES
     from app.uniforms import frame_uniforms
 
     cache = MeshCache()
     scene = load(args.path, cache).with_render(size=args.size and tuple(args.size),
                                                specular_model=args.specular_model)
+    check_reference_size(scene.render.size)  # before the mesh is prepared or a pixel drawn
     out = _output_folder(args.out)
     prepared = prepare_scene(scene, cache)
     uniforms = frame_uniforms(prepared)

@@ -28,7 +28,7 @@ from app.bench.uncertainty import BOOTSTRAP_RESAMPLES, CONFIDENCE
 from app.bench.work import progress_bar
 from app.errors import ShadelabError
 from app.gpu.drivers import is_software
-from app.io import atomic_write
+from app.io import atomic_write, discard_folder, publish_folder, staging_folder
 from app.machine import cpu_name, usable_cores
 from app.prepared import MeshCache
 
@@ -63,16 +63,10 @@ def command_line(args) -> str:
 
 
 def output_folder(path) -> Path:
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ShadelabError("exists and is not a folder", out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ShadelabError(f"cannot create the report folder: {exc.strerror}", out) from None
-    if not os.access(out, os.W_OK):
-        raise ShadelabError("report folder is not writable", out)
-    return out
+    """The report is written into a temporary sibling of the --out folder and renamed into
+    place at the end (app/io.py publish_folder): a failed, interrupted or out-of-space run
+    leaves no partial report, and an existing report stays whole until the new one is."""
+    return staging_folder(path, "report folder")
 
 
 def settings(plan, meshes_dir) -> dict:
@@ -97,7 +91,14 @@ def bench_main(args) -> int:
     if args.readme and args.quick:
         raise ShadelabError("--readme takes the full run's answer; run it without --quick")
     readme = check_readme(args.readme) if args.readme else None
-    out = output_folder(args.out)
+    staging = output_folder(args.out)
+    try:
+        return _bench(args, staging, readme, started_utc, started)
+    finally:
+        discard_folder(staging)  # a failed run's files; nothing once the report is published
+
+
+def _bench(args, out: Path, readme: Path | None, started_utc: str, started: float) -> int:
     load_before = load_average()
     plan = QUICK if args.quick else FULL
     from app.gpu.engine import GLEngine
@@ -129,6 +130,7 @@ def bench_main(args) -> int:
     atomic_write(out / "results.json", lambda f: f.write(text.encode("utf-8")))
     report = render_report(results)
     atomic_write(out / "report.md", lambda f: f.write(report.encode("utf-8")))
+    out = publish_folder(out, args.out)
     if readme is not None:
         update_readme(readme, results, out / "headline.png")
     if args.json:

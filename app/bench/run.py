@@ -212,13 +212,14 @@ class Runner:
         uniforms = frame_uniforms(prepared, size=size)
         shared = {"surface": surface.name, "placement": placement, "shininess": alpha,
                   "normals": normals, "mesh": surface.spec(value),
-                  "parameter": {surface.parameter: value}, **geometry_cost(prepared),
+                  "parameter": {surface.parameter: value},
                   **self._mesh_facts(surface, value, normals), "size": list(size)}
         frames = {}
         for mode in CLASSIC:
             frame = frames[mode] = self.engine.render(prepared, uniforms, mode)
             assert_finite(frame)
-            record = {**shared, "mode": mode, "covered_pixels": int((frame.face >= 0).sum()),
+            record = {**shared, **geometry_cost(prepared, mode), "mode": mode,
+                      "covered_pixels": int((frame.face >= 0).sum()),
                       "error": error_stats(frame, truth)}
             self.results["sweeps"].append(record)
             primary = (placement, alpha) == (PRIMARY_PLACEMENT, PRIMARY_SHININESS)
@@ -317,7 +318,8 @@ class Runner:
             for variant, _ in variants:
                 self.results["programs"].append({
                     "mode": mode, "variant": variant,
-                    "mesh": sphere.spec(self.plan.program_level), **geometry_cost(prepared),
+                    "mesh": sphere.spec(self.plan.program_level),
+                    **geometry_cost(prepared, mode),
                     "size": list(uniforms.size), "time_ms": times[mode, variant],
                     "max_difference_from_specialised": difference})
 
@@ -340,7 +342,8 @@ class Runner:
                 configs.append(Config((alpha, form), prepared, uniforms, "phong"))
                 records.append({"shininess": alpha, "form": form, "mode": "phong",
                                 "mesh": sphere.spec(self.plan.specular_level),
-                                **geometry_cost(prepared), "size": list(uniforms.size),
+                                **geometry_cost(prepared, "phong"),
+                                "size": list(uniforms.size),
                                 "error": error_stats(frame, truth)})
             difference = float(np.abs(images["naive"] - images["stable"]).max())
             for record in records[-2:]:
@@ -369,7 +372,7 @@ class Runner:
             assert_finite(frame)
             self.results["meshes"].append({
                 "mesh": case.name, "truth": case.truth_kind,
-                "truth_faces": case.fine.face_count, **geometry_cost(case.coarse),
+                "truth_faces": case.fine.face_count, **geometry_cost(case.coarse, mode),
                 "size": list(size), "mode": mode, "time_ms": times[mode],
                 "error": error_stats(frame, truth)})
 
@@ -380,7 +383,7 @@ class Runner:
             prepared = self.base[surface, value, "computed"]
             parameter = next(s.parameter for s in self.plan.surfaces if s.name == surface)
             out.append({"surface": surface, "size": list(size), "parameter": {parameter: value},
-                        "mode": mode, **geometry_cost(prepared),
+                        "mode": mode, **geometry_cost(prepared, mode),
                         "covered_pixels": self.covered[surface, size, value, mode],
                         "time_ms": samples.summary(self.timer.source)})
         return out

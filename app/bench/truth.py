@@ -25,7 +25,7 @@ import numpy as np
 from app.bench.perceptual import to_srgb8
 from app.errors import ShadelabError
 from app.frame import to_unorm8
-from app.layout import build_layout
+from app.layout.per_mode import MeshLayouts
 from app.prepared import PreparedObject, PreparedScene
 from app.reference.shade import Lighting, dot
 from app.transforms import translation
@@ -347,7 +347,7 @@ def with_exact_normals(prepared: PreparedScene) -> PreparedScene:
         exact = surface_for(obj).normal(file_positions(obj))
         mesh = replace(obj.mesh, normals=exact / np.linalg.norm(exact, axis=1, keepdims=True),
                        normal_source="exact")
-        objects.append(replace(obj, mesh=mesh, layout=build_layout(mesh)))
+        objects.append(replace(obj, mesh=mesh, layouts=MeshLayouts(mesh)))
     return replace(prepared, objects=tuple(objects))
 
 

@@ -1,14 +1,17 @@
-"""The provoking-vertex layout: one vertex buffer and one index buffer serving all three
-modes (build.py), with the provoking corners assigned by matching.py."""
+"""The layouts a mode draws: the provoking-vertex layout (build.py, with the provoking corners
+assigned by matching.py), the shared-vertex layout (shared.py) and which mode draws which
+(per_mode.py)."""
 
 from app.layout.build import (
     ATTRIBUTES,
     PROVOKING,
     PROVOKING_CORNER,
-    VERTEX_FORMAT,
+    VERTEX_ATTRIBUTES,
     Layout,
     build_layout,
+    interleave,
+    vertex_format,
 )
 
-__all__ = ["ATTRIBUTES", "PROVOKING", "PROVOKING_CORNER", "VERTEX_FORMAT", "Layout",
-           "build_layout"]
+__all__ = ["ATTRIBUTES", "PROVOKING", "PROVOKING_CORNER", "VERTEX_ATTRIBUTES", "Layout",
+           "build_layout", "interleave", "vertex_format"]

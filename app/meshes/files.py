@@ -13,6 +13,7 @@ import importlib.util
 from pathlib import Path
 
 from app.errors import ShadelabError
+from app.inputs import read_input
 from app.meshes.bezier_patches import PatchError, read_patches
 from app.meshes.ctm import CtmError
 from app.meshes.formats import DRACO, refuse_draco, refuse_unreadable
@@ -61,17 +62,9 @@ def read_mesh_file(spec: str) -> RawMesh:
 
 
 def _file_bytes(path: Path, spec: str) -> bytes:
-    if not path.exists():
-        raise ShadelabError("no such file", spec)
-    if path.is_dir():
-        raise ShadelabError("is a directory, not a mesh file", spec)
-    try:
-        data = path.read_bytes()
-    except PermissionError:
-        raise ShadelabError("cannot be read (permission denied)", spec) from None
-    except OSError as exc:
-        raise ShadelabError(f"cannot be read ({exc.strerror or exc})", spec) from None
-    if not data.strip():
+    # a regular file within the input limit, read bounded (app/inputs.py)
+    data = read_input(spec, "mesh file")
+    if not data or data.isspace():  # (isspace: no stripped copy of a large file)
         raise ShadelabError("is empty", spec)
     return data
 

@@ -143,7 +143,7 @@ def render_mesh(mesh) -> None:
     from app.frame import assert_finite
     from app.gpu.engine import GLEngine
     from app.gpu.offscreen import shared_context
-    from app.layout import build_layout
+    from app.layout.per_mode import MeshLayouts
     from app.prepared import PreparedObject, PreparedScene
     from app.reference.render import ReferenceEngine
     from app.transforms import model_matrix
@@ -153,7 +153,7 @@ def render_mesh(mesh) -> None:
     scene = fitted_scene("arrays", mesh.center, radius)
     scene = replace(scene, render=replace(scene.render, size=(16, 16)))
     model = model_matrix((0, 0, 0), (0, 0, 0), (1, 1, 1), mesh.center)
-    obj = PreparedObject(scene.objects[0], mesh, build_layout(mesh), model, 0, radius)
+    obj = PreparedObject(scene.objects[0], mesh, MeshLayouts(mesh), model, 0, radius)
     prepared = PreparedScene(scene, (obj,), mesh.center, radius)
     uniforms = frame_uniforms(prepared)
     gl = _ENGINES.setdefault("gl", GLEngine(shared_context()))
