@@ -23,7 +23,7 @@ from tests.hard_cases.fuzz import (
     CHILD_ADDRESS_SPACE,
     HANG_SECONDS,
     REPO,
-    Hang,
+    hang_alarm,
     memory_guard,
 )
 
@@ -42,24 +42,9 @@ class Result:
 
 
 @contextlib.contextmanager
-def alarm(seconds: float = HANG_SECONDS):
-    """Raise Hang in this process if the block runs longer than `seconds`."""
-    def ring(signum, frame):
-        raise Hang(f"no result after {seconds} s")
-
-    previous = signal.signal(signal.SIGALRM, ring)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
-@contextlib.contextmanager
 def bounded(seconds: float = HANG_SECONDS):
     """A hang alarm and an address-space cap around an in-process case."""
-    with alarm(seconds), memory_guard():
+    with hang_alarm(seconds), memory_guard():
         yield
 
 

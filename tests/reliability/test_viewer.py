@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import subprocess
 from pathlib import Path
 
 import pytest
@@ -229,12 +228,7 @@ def test_the_window_survives_what_a_user_throws_at_it(tmp_path):
         session.key("bracketleft")
         material = json.loads(Image.open(session.screenshot()).text["material"])[0]
         assert material["kd"] == [0.2, 0.45, 0.75] and abs(material["shininess"] - 20) < 1e-9
-        session.key("Escape")  # the first Esc quits: no field holds the keyboard
-        try:
-            status = session.proc.wait(timeout=STEP_SECONDS)
-        except subprocess.TimeoutExpired:
-            session.fail("Esc did not end the viewer")
-        assert status == 0, session.log.read_text()
+        session.quit()  # the first Esc quits: no field holds the keyboard
     finally:
         if session is not None:
             session.close()

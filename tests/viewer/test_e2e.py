@@ -11,7 +11,6 @@ test ends.
 from __future__ import annotations
 
 import shutil
-import subprocess
 
 import numpy as np
 import pytest
@@ -21,7 +20,7 @@ from app.cli import main as cli_main
 from app.resources import scenes_dir
 from app.shading import CLASSIC, MODE_NAMES, MODES
 from app.viewer.views import comparison_viewports, panel_camera
-from tests.viewer.xsession import START_SECONDS, STEP_SECONDS, Session, read_png, start_xvfb, stop
+from tests.viewer.xsession import START_SECONDS, Session, read_png, start_xvfb, stop
 
 pytestmark = [
     pytest.mark.xvfb,
@@ -55,12 +54,7 @@ def test_viewer_window_keys_screenshots_and_clean_exit(tmp_path):
         session.key("w")
         session.select("3", "Phong")
         shots["resized"] = session.resized_screenshot(RESIZED)
-        session.key("Escape")
-        try:
-            status = session.proc.wait(timeout=STEP_SECONDS)
-        except subprocess.TimeoutExpired:
-            session.fail("Esc did not end the viewer")
-        assert status == 0, session.log.read_text()
+        session.quit()
     finally:
         if session is not None:
             session.close()

@@ -140,6 +140,15 @@ class Session:
             return set()
         return {p for p in self.shots.glob("*.png") if not p.name.startswith(".")}
 
+    def quit(self) -> None:
+        """Esc, and the viewer must end with status 0 within STEP_SECONDS."""
+        self.key("Escape")
+        try:
+            status = self.proc.wait(timeout=STEP_SECONDS)
+        except subprocess.TimeoutExpired:
+            self.fail("Esc did not end the viewer")
+        assert status == 0, self.log.read_text()
+
     def close(self) -> None:
         stop(self.proc)
 
