@@ -65,6 +65,16 @@ def parse_samples(text: str) -> int:
     return _checked(check_samples, n)
 
 
+def parse_jobs(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 1 <= n <= 256:
+        raise argparse.ArgumentTypeError(f"jobs must be 1..256, got {n}")
+    return n
+
+
 def _checked(check, value):
     """The API's own check, its message as argparse's (the same words in both places)."""
     try:
@@ -83,6 +93,10 @@ def _path_arg(p, required: bool = False):
     else:
         p.add_argument("path", nargs="?", default=None,
                        help="scene .toml, mesh file or builtin:NAME (default: the bundled scene)")
+    _max_input_arg(p)
+
+
+def _max_input_arg(p):
     p.add_argument("--max-input-mb", type=parse_input_mb, default=None, metavar="MB",
                    help=f"refuse input files larger than this (default {DEFAULT_MAX_INPUT_MB}, "
                         f"or {MAX_INPUT_ENV})")
@@ -118,9 +132,19 @@ def build_parser() -> argparse.ArgumentParser:
     _specular_model_arg(p)
     p.set_defaults(handler="app.viewer.window:view_main")
 
-    p = sub.add_parser("render", help="render to .png, .npz or .npy without a window")
-    _path_arg(p)
-    p.add_argument("-o", "--output", required=True, help="output file: .png, .npz or .npy")
+    p = sub.add_parser("render", help="render to .png, .npz or .npy without a window",
+                       description="One input to one file (-o), or any number of inputs "
+                       "to one PNG each in a folder (--out-dir), rendered by --jobs worker "
+                       "processes.")
+    p.add_argument("paths", nargs="*", metavar="PATH",
+                   help="scene .toml, mesh file or builtin:NAME (default: the bundled scene); "
+                   "with --out-dir any number, and glob patterns are expanded")
+    _max_input_arg(p)
+    p.add_argument("-o", "--output", default=None, help="output file: .png, .npz or .npy")
+    p.add_argument("--out-dir", default=None, metavar="DIR",
+                   help="write DIR/<name>.<mode>.png for every input (created if missing)")
+    p.add_argument("--jobs", type=parse_jobs, default=None, metavar="N",
+                   help="worker processes for --out-dir (default: the usable cores)")
     p.add_argument("--mode", choices=(*MODE_NAMES, "all"), default=None,
                    help="shading method (default: the scene's); all = the classic methods "
                    "side by side")

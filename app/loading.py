@@ -30,6 +30,6 @@ def load(path: str | Path | None, cache: MeshCache) -> Scene:
     if not spec.startswith("builtin:"):  # absolute, links kept: messages name what was typed
         spec = os.path.abspath(spec)
     obj = SceneObject(mesh=spec)  # the fitted scene's object: the dataclass defaults
-    mesh, _ = cache.mesh_and_layout(obj.mesh, obj.normals, obj.crease_angle)
+    mesh, _ = cache.mesh_and_layouts(obj.mesh, obj.normals, obj.crease_angle)
     radius = float((mesh.positions ** 2).sum(axis=1).max() ** 0.5)
     return fitted_scene(spec, mesh.center, radius, source=text)

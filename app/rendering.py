@@ -8,7 +8,7 @@ from app.frame import Frame, assert_finite
 from app.loading import load
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.render_options import check_reference_size, check_request
-from app.shading import for_mode
+from app.shading import CLASSIC, SPECULAR_MODELS, for_mode
 from app.uniforms import frame_uniforms
 
 
@@ -29,6 +29,15 @@ def render_frame(prepared: PreparedScene, mode: str | None = None, size=None, *,
         frame = eng.render(prepared, uniforms, mode)
     frame.info["specular_model"] = for_mode(uniforms.specialisation, mode).specular_model
     return frame
+
+
+def requested_panels(mode: str | None, specular_model: str | None
+                     ) -> tuple[list[str | None], list[str | None]]:
+    """(modes, specular models) a command asks for: "all" is every classic method or every
+    model; None is the scene's own."""
+    modes = list(CLASSIC) if mode == "all" else [mode]
+    models = list(SPECULAR_MODELS) if specular_model == "all" else [specular_model]
+    return modes, models
 
 
 def render_modes(path, modes: list[str | None], size, engine_name: str, samples: int,

@@ -1,0 +1,67 @@
+"""The shared-vertex layout: the prepared mesh's own vertices and triangles, no face slot.
+
+Modes that read nothing per face (Gouraud always; Phong where no face-normal fallback can be
+needed) draw V vertices, not the provoking layout's max(V, F): on a closed mesh F is about 2V,
+and llvmpipe shades vertices on one thread. The triangles keep the prepared order and corner
+order, so gl_PrimitiveID is the prepared triangle index in both layouts (docs/buffers.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from app.layout.build import VERTEX_ATTRIBUTES, BufferArrays
+from app.meshes import MeshWithNormals
+
+# An interpolated normal is safe from vanishing where some direction u has u·n >= this for
+# the unit vertex normals n of its triangle (relative to |u|): every weighted sum of them then
+# has length >= this, which float32 interpolation (errors ~1e-6) cannot bring near the
+# shaders' 1e-15 cut (UNDEFINED_LENGTH2 = 1e-30, squared). The normal matrix keeps u·n > 0
+# (u' = M u), scaling the margin by at most the transform's condition number.
+NORMAL_MARGIN = 1e-3
+BLOCK = 1 << 16  # triangles per block of the check: its temporaries stay small
+
+
+@dataclass(frozen=True)
+class SharedLayout(BufferArrays):
+    position: np.ndarray  # (V, 3) float32, model space (recentred)
+    normal: np.ndarray  # (V, 3) float32, smooth unit normal
+    indices: np.ndarray  # (F, 3) uint32, the prepared triangles as they are
+
+    attributes = VERTEX_ATTRIBUTES
+    has_face_slot = False
+
+
+def build_shared_layout(mesh: MeshWithNormals) -> SharedLayout:
+    if len(mesh.positions) + len(mesh.faces) > np.iinfo(np.int32).max:
+        from app.errors import ShadelabError
+
+        raise ShadelabError(f"too large for 32-bit indices: {len(mesh.positions)} vertices, "
+                            f"{len(mesh.faces)} faces", mesh.source.name)
+    return SharedLayout(position=mesh.positions.astype(np.float32),
+                        normal=mesh.normals.astype(np.float32),
+                        indices=mesh.faces.astype(np.uint32))
+
+
+def normals_never_vanish(layout: SharedLayout) -> bool:
+    """True when no triangle's interpolated vertex normal can come near zero: for each
+    triangle, the sum s of its three unit vertex normals has s·n > NORMAL_MARGIN·|s| with each
+    of them. Then a mode needs no face-normal fallback (Phong's, where normals cancel).
+
+    Checked on the float32 normals the GPU receives (float32 rounding, ~1e-7, is far below
+    the margin); s = 0, a zero normal or a NaN fails the strict test."""
+    columns = [np.ascontiguousarray(layout.normal[:, axis]) for axis in range(3)]
+    margin = np.float32(NORMAL_MARGIN)
+    for start in range(0, layout.face_count, BLOCK):
+        block = layout.indices[start:start + BLOCK]
+        corners = [np.ascontiguousarray(block[:, k]) for k in range(3)]
+        n = [[np.take(column, corner) for column in columns] for corner in corners]  # n[k][axis]
+        s = [n[0][axis] + n[1][axis] + n[2][axis] for axis in range(3)]
+        length = np.sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2])
+        for k in range(3):
+            dot = n[k][0] * s[0] + n[k][1] * s[1] + n[k][2] * s[2]
+            if not (dot > margin * length).all():  # strict: s = 0 is not safe
+                return False
+    return True
