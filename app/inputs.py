@@ -131,30 +131,6 @@ def read_input(spec: str | os.PathLike, what: str = "file", limit: int | None = 
         os.close(fd)
 
 
-def read_companion(name: str | os.PathLike, referrer: str | os.PathLike,
-                   what: str = "file") -> bytes:
-    """A file another input refers to (a glTF's .bin buffer, an OBJ's .mtl), relative to the
-    referring file's folder, read under the same rules; errors name both files. (No ``~``
-    expansion: a name inside a file is relative to that file, not to a user's home.)"""
-    path = Path(name)
-    if not path.is_absolute():
-        path = Path(referrer).parent / path
-    try:
-        return read_input(path, what)
-    except ShadelabError as exc:
-        raise ShadelabError(f"refers to {name}, which {_as_clause(exc.detail)}",
-                            referrer) from None
-
-
-def _as_clause(detail: str) -> str:
-    """'no such file' -> 'is not there'; 'is a named pipe ...' stays as it reads."""
-    if detail == "no such file":
-        return "is not there"
-    if detail.startswith(("is ", "cannot ")):
-        return detail
-    return f"cannot be read ({detail})"
-
-
 def _missing_text(path: Path, exc: OSError) -> str:
     if exc.errno == errno.ENOENT and os.path.islink(path):
         return f"is a symbolic link to {os.readlink(path)!r}, which does not exist"

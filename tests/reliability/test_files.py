@@ -18,11 +18,10 @@ from app.inputs import (
     MAX_INPUT_ENV,
     MB,
     _bounded_read,
-    read_companion,
     read_input,
 )
 from app.limits import DEFAULT_MAX_INPUT_MB
-from tests.reliability.bounded import assert_clean_error, in_process, run_cli
+from tests.reliability.bounded import assert_clean_error, bounded, in_process, run_cli
 
 TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
 # A real process that refuses before reading peaks at 31 MiB (88 with trimesh imported); one
@@ -162,16 +161,39 @@ def test_a_read_that_grows_past_the_limit_stops_at_the_limit():
     assert _bounded_read(io.BytesIO(b"y" * 3000), 1000, 4096, "f.obj") == b"y" * 3000
 
 
-def test_companion_files_are_read_beside_the_referring_file_under_the_same_rules(tmp_path):
-    gltf = tmp_path / "scene.gltf"
-    (tmp_path / "buffer.bin").write_bytes(b"\0" * 12)
-    assert read_companion("buffer.bin", gltf) == b"\0" * 12
+def test_companion_files_are_read_under_the_same_rules_by_the_readers(tmp_path, monkeypatch):
+    """A glTF's buffer and an OBJ's material library go through read_input too: a named pipe
+    in their place is refused by name (never opened: it would block), a file over the limit
+    by its size. A bad buffer is an error (no geometry without it); a bad .mtl a warning."""
+    from app.meshes import load_mesh
+    from tests.meshes.gltf_builder import GltfBuilder
+
+    builder = GltfBuilder()
+    builder.node(builder.mesh(builder.primitive([[0, 0, 0], [1, 0, 0], [0, 1, 0]])))
+    gltf = builder.write_gltf(tmp_path / "scene.gltf", uri="pipe.bin", file_name="real.bin")
     os.mkfifo(tmp_path / "pipe.bin")
-    with pytest.raises(ShadelabError) as caught:
-        read_companion("pipe.bin", gltf)
-    assert str(caught.value).startswith(f"{gltf}: refers to pipe.bin, which is a named pipe")
-    with pytest.raises(ShadelabError, match="refers to gone.bin, which is not there"):
-        read_companion("gone.bin", gltf)
+    with bounded(), pytest.raises(ShadelabError, match="pipe.bin is a named pipe"):
+        load_mesh(str(gltf))
+    builder.write_gltf(gltf, uri="real.bin")
+    assert len(load_mesh(str(gltf)).faces) == 1
+    with open(tmp_path / "real.bin", "ab") as padded:  # a buffer may be longer than declared
+        padded.write(bytes(8192))
+    monkeypatch.setenv(MAX_INPUT_ENV, repr(4096 / MB))  # the .gltf fits, the .bin does not
+    with bounded(), pytest.raises(ShadelabError, match="real.bin is .* over the input limit"):
+        load_mesh(str(gltf))
+    monkeypatch.delenv(MAX_INPUT_ENV)
+
+    obj = tmp_path / "tetra.obj"
+    obj.write_text("mtllib lib.mtl\nusemtl red\n" + TETRA)
+    os.mkfifo(tmp_path / "lib.mtl")
+    with bounded():
+        mesh = load_mesh(str(obj))
+    assert len(mesh.faces) == 4
+    assert any("lib.mtl" in w and "named pipe" in w for w in mesh.warnings), mesh.warnings
+
+
+def test_read_input_refuses_a_file_over_the_limit_from_its_size(tmp_path):
+    (tmp_path / "buffer.bin").write_bytes(b"\0" * 12)
     assert read_input(tmp_path / "buffer.bin", limit=12) == b"\0" * 12
     with pytest.raises(ShadelabError, match="over the input limit of 11 bytes"):
         read_input(tmp_path / "buffer.bin", limit=11)

@@ -15,11 +15,14 @@ from __future__ import annotations
 import base64
 import binascii
 import json
+import os
 import struct
 import urllib.parse
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from app.errors import ShadelabError
+from app.inputs import read_input
 from app.meshes.gltf.fields import GltfError, GltfUnsupported, as_object, integer, objects, text
 
 GLB_MAGIC = b"glTF"
@@ -173,7 +176,7 @@ def _uri_bytes(uri: str, folder: Path, what: str) -> bytes:
                         "only files beside the glTF")
     for candidate in _uri_paths(uri):
         path = folder / candidate
-        if path.is_file():
+        if os.path.lexists(path):  # a pipe or a device is refused by name, not "missing"
             return _companion_bytes(path, what)
     raise FileNotFoundError(2, "no such file", urllib.parse.unquote(uri))
 
@@ -186,11 +189,11 @@ def _uri_paths(uri: str) -> list[str]:
 
 
 def _companion_bytes(path: Path, what: str) -> bytes:
+    """A buffer file, read as every input is (a regular file, within the input limit)."""
     try:
-        return path.read_bytes()
-    except OSError as exc:
-        raise GltfError(f"{what}: {path.name} cannot be read ({exc.strerror or exc})") \
-            from None
+        return read_input(path, "buffer file")
+    except ShadelabError as exc:
+        raise GltfError(f"{what}: {path.name} {exc.detail}") from None
 
 
 def _data_uri_bytes(uri: str, what: str) -> bytes:

@@ -23,10 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from app.errors import ShadelabError
+from app.inputs import read_input
 from app.meshes.parts import RawMesh, RawPart
 from app.meshes.polygons import PolygonError, triangulate_polygons
 from app.meshes.readers.colors import filled, normalised
-from app.meshes.readers.companions import companion_bytes
 from app.meshes.readers.errors import FormatError
 from app.meshes.readers.mtl import DEFAULTS, read_mtl
 from app.meshes.readers.numbers import parse_floats, parse_ints, split_fields
@@ -436,7 +436,7 @@ def _materials(found: _File, path: Path, label: str, warnings: list[str]) -> dic
                                 "parts use the default material")
                 continue
             try:
-                data = companion_bytes(candidate)
+                data = read_input(candidate, "material library")
             except ShadelabError as exc:
                 warnings.append(f"line {line}: material library {name!r} cannot be read "
                                 f"({exc.detail}): its parts use the default material")
