@@ -81,9 +81,12 @@ class Renderer:
     scene, and the parity test in tests/gpu/test_parity.py holds every produced uniform to
     being used by some program.)"""
 
-    def __init__(self, ctx: moderngl.Context):
+    def __init__(self, ctx: moderngl.Context, programs: ProgramCache | None = None):
+        """`programs`: a cache shared with other renderers of the context (the bench keeps one
+        Renderer per resident scene); this renderer then leaves releasing it to its owner."""
         self.ctx = ctx
-        self.programs = ProgramCache(ctx)
+        self._owns_programs = programs is None
+        self.programs = ProgramCache(ctx) if programs is None else programs
         self._active: dict[int, frozenset[str]] = {}  # program glo -> its active uniforms
         self._buffers: dict[int, _MeshBuffers] = {}  # id(layout) -> buffers
         self._layouts: dict[int, object] = {}  # keeps ids stable while buffers live
@@ -120,7 +123,8 @@ class Renderer:
     def release(self) -> None:
         for key in list(self._buffers):
             self._release_mesh(key)
-        self.programs.release()
+        if self._owns_programs:
+            self.programs.release()
         self._active.clear()
         self.prepared = None
 
