@@ -32,7 +32,7 @@ from app.errors import ShadelabError
 EXIT_SOME_FAILED = 1
 _GLOB_MAGIC = re.compile(r"[*?[]")
 _UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
-# Imported by the fork server once, so that every worker forked from it starts warm.
+# Imported by this process before it forks its workers, so that every worker starts warm.
 _WORKER_PRELOAD = ["numpy", "moderngl", "PIL.Image", "PIL.PngImagePlugin", "app.rendering",
                    "app.outputs", "app.gpu.engine"]
 
@@ -208,15 +208,37 @@ def _run_serial(jobs, settings, report) -> None:
         report(job, render_job(job, settings))
 
 
-def _run_parallel(jobs, settings, workers: int, report) -> None:
+def _start_parallel(jobs, settings, workers: int) -> tuple[ProcessPoolExecutor, dict]:
+    """The worker pool with every job submitted, largest first (so no big input is left to
+    run alone at the end).
+
+    The workers are forked from this process (docs/batch.md#workers): it has imported what
+    they need and holds no GL context, and nothing of its own runs in other threads yet (the
+    progress bar starts after this; the pool forks every worker at the first submit, before
+    its own manager thread). A fork server would first import everything again in a process
+    of its own, which costs a batch about half a second on 2 cores (docs/scale.md#results)."""
+    import importlib
     import multiprocessing
 
-    context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(_WORKER_PRELOAD)
-    # largest first, so no big input is left to run alone at the end
+    for module in _WORKER_PRELOAD:
+        importlib.import_module(module)
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"),
+                               initializer=_worker_signals)
     ordered = sorted(jobs, key=lambda job: -job.cost)
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        pending = {pool.submit(render_job, job, settings): job for job in ordered}
+    return pool, {pool.submit(render_job, job, settings): job for job in ordered}
+
+
+def _worker_signals() -> None:
+    """A worker ends on SIGTERM at once, as a fresh process does: the command's own handler
+    (inherited through the fork) would turn it into an exception the worker reports as that
+    job's result and then go on to the next job."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+def _finish_parallel(pool: ProcessPoolExecutor, pending: dict, report) -> None:
+    with pool:
         while pending:
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
@@ -240,11 +262,13 @@ def batch_main(args) -> int:
         inputs, pattern_errors = [str(default_scene_path())], []
     jobs = plan(inputs)
     workers = max(1, min(args.jobs or usable_cores(), len(jobs) or 1))
+    start = time.perf_counter()
+    # workers first: they are forked, and the progress bar runs a thread of its own
+    parallel = _start_parallel(jobs, settings, workers) if workers > 1 else None
     progress = _Progress(len(jobs))
     failed = len(pattern_errors)
     for line in pattern_errors:
         progress.say(f"shadelab: error: {line}")
-    start = time.perf_counter()
 
     def report(job: Job, outcome: str | None) -> None:
         nonlocal failed
@@ -254,10 +278,10 @@ def batch_main(args) -> int:
         progress.advance()
 
     try:
-        if workers == 1:
+        if parallel is None:
             _run_serial(jobs, settings, report)
         else:
-            _run_parallel(jobs, settings, workers, report)
+            _finish_parallel(*parallel, report)
     finally:
         progress.close()
     total = len(jobs) + len(pattern_errors)

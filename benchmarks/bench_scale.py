@@ -67,10 +67,13 @@ def child_env(code: Path = REPO) -> dict:
 
 
 def run_process(cmd: list[str], cwd=None, code: Path = REPO) -> dict:
-    """Run to completion; wall seconds, the child's peak RSS (bytes, from wait4) and stdout."""
+    """Run to completion; wall seconds, the child's peak RSS (bytes, from wait4) and stdout.
+    The child runs in `code` unless told otherwise: `python -m app` puts its working folder
+    first on sys.path, ahead of PYTHONPATH, so running elsewhere would import that folder's app."""
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         start = time.perf_counter()
-        process = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=cwd, env=child_env(code))
+        process = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=code if cwd is None else cwd,
+                                   env=child_env(code))
         _, status, usage = os.wait4(process.pid, 0)
         wall = time.perf_counter() - start
         process.returncode = os.waitstatus_to_exitcode(status)

@@ -1,20 +1,21 @@
 """`shadelab render A B C --out-dir DIR`: batch capture in worker processes.
 
-Each CLI run here costs ~1-3 s (a fresh interpreter, EGL, and for --jobs 2 a fork server and
-two workers), so the batch runs are few and each checks several things.
+Each CLI run here costs ~1-3 s (a fresh interpreter, EGL, and for --jobs 2 two forked
+workers, each with its own context), so the batch runs are few and each checks several things.
 """
 
 from __future__ import annotations
 
 import os
 import pty
+import signal
 import subprocess
 import sys
 from subprocess import CompletedProcess
 
 import pytest
 
-from app.batch import expand_inputs, output_names, plan, usable_cores
+from app.batch import _worker_signals, expand_inputs, output_names, plan, usable_cores
 from app.cli import main as cli_main
 from app.meshes.builtins import builtin_arrays
 from tests.cli_util import assert_clean_error, run_cli
@@ -142,14 +143,26 @@ def test_default_jobs_are_the_usable_cores(monkeypatch):
     assert usable_cores() == 3
 
 
-def test_progress_bar_only_on_a_terminal(tmp_path):
+def test_a_worker_ends_on_sigterm_as_a_fresh_process_does():
+    """Workers are forked from the command, whose SIGTERM handler raises an exception that a
+    pool worker would report as a job's result and then carry on; each worker resets it."""
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: None)
+    try:
+        _worker_signals()
+        assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+@pytest.mark.parametrize("jobs", ["1", "2"])  # 2: the bar's thread starts after the fork
+def test_progress_bar_only_on_a_terminal(tmp_path, jobs):
     """With stderr a terminal (a pty), rich draws a progress bar; piped, only plain lines."""
     write_obj(tmp_path / "a.obj")
     primary, secondary = pty.openpty()
     env = {**os.environ, "PYTHONPATH": str(REPO), "COLUMNS": "100"}
     process = subprocess.Popen(
         [sys.executable, "-m", "app", "render", str(tmp_path / "a.obj"), "builtin:cube",
-         "--out-dir", str(tmp_path / "out"), "--size", SIZE, "--jobs", "1"],
+         "--out-dir", str(tmp_path / "out"), "--size", SIZE, "--jobs", jobs],
         stderr=secondary, stdout=subprocess.DEVNULL, env=env, cwd=REPO)
     os.close(secondary)
     seen = b""
