@@ -18,6 +18,7 @@ import numpy as np
 # this keeps crease_angle=0 from splitting them while being far below any visible angle.
 ANGLE_TOLERANCE = 1e-9  # radians
 BLOCK = 1 << 16  # corners (or edge pairs) per block of elementwise work
+COUNT_BLOCK = 1 << 22  # corners per block of corner_counts: each pass also costs O(V)
 PACKED_BITS = 63  # bits of a non-negative int64 sort key (tests lower it to force collisions)
 
 
@@ -55,14 +56,6 @@ def _may_repeat(rows: np.ndarray) -> bool:
     return bool((hashed[1:] == hashed[:-1]).any())
 
 
-def next_vertices(faces: np.ndarray) -> np.ndarray:
-    """(3F,) the vertex of the next corner of each corner's face (slot 0 -> 1 -> 2 -> 0)."""
-    end = np.empty_like(faces)  # slices copy far faster than fancy indexing with [1, 2, 0]
-    end[:, :2] = faces[:, 1:]
-    end[:, 2] = faces[:, 0]
-    return end.ravel()
-
-
 def edge_pairs(faces: np.ndarray, vertex_count: int):
     """Directed edges grouped by undirected edge.
 
@@ -71,7 +64,7 @@ def edge_pairs(faces: np.ndarray, vertex_count: int):
     wound), first < second, in no particular order; and whether every edge is shared by
     exactly two faces (watertight).
     """
-    order, same, backward = sorted_edges(faces.ravel(), next_vertices(faces), vertex_count)
+    order, same, backward = sorted_edges(faces, vertex_count)
     watertight = len(order) % 2 == 0 and bool(same[0::2].all()) and not same[1::2].any()
     if watertight:  # every edge a pair, so pairs are sorted positions (0, 1), (2, 3), ...
         count = len(order) // 2
@@ -101,8 +94,9 @@ def edge_pairs(faces: np.ndarray, vertex_count: int):
     return first, second, watertight
 
 
-def sorted_edges(start: np.ndarray, end: np.ndarray, vertex_count: int):
-    """The directed edges start -> end sorted by undirected edge: (order, same, backward).
+def sorted_edges(faces: np.ndarray, vertex_count: int):
+    """The directed edges (edge c: corner c's vertex -> the next corner's, slot 0 -> 1 ->
+    2 -> 0) sorted by undirected edge: (order, same, backward).
 
     order lists the edge ids so that each undirected edge's directed edges are consecutive;
     same[i] says sorted edges i and i + 1 are one undirected edge; backward[i] that sorted
@@ -114,7 +108,7 @@ def sorted_edges(start: np.ndarray, end: np.ndarray, vertex_count: int):
     they need more than 63 bits (above ~370k vertices), only the low bits of the larger vertex
     are packed; edges whose packed keys then collide (the smaller vertex equal, the larger
     equal in its low bits: rare) are told apart by the high bits, their runs re-sorted."""
-    count = len(start)
+    count = faces.size
     index_bits = max(int(count - 1).bit_length(), 1) + 1  # the edge id, then the direction
     vertex_bits = max(int(vertex_count - 1).bit_length(), 1)
     low_bits = min(vertex_bits, PACKED_BITS - index_bits - vertex_bits)
@@ -123,10 +117,10 @@ def sorted_edges(start: np.ndarray, end: np.ndarray, vertex_count: int):
     hashed = low_bits < vertex_bits
     packed = np.empty(count, dtype=np.int64)
     high = np.empty(count, np.min_scalar_type(vertex_count >> low_bits)) if hashed else None
-    for lo in range(0, count, BLOCK):  # keys built in cache-sized blocks
-        hi = min(lo + BLOCK, count)
-        a = start[lo:hi].astype(np.int64)
-        b = end[lo:hi].astype(np.int64)
+    face_block = max(BLOCK // 3, 1)
+    for face_lo in range(0, len(faces), face_block):  # keys built in cache-sized blocks
+        lo, hi = 3 * face_lo, 3 * min(face_lo + face_block, len(faces))
+        a, b = _edge_ends(faces[face_lo:face_lo + face_block])
         small, large = np.minimum(a, b), np.maximum(a, b)
         if hashed:
             high[lo:hi] = large >> low_bits
@@ -157,6 +151,28 @@ def sorted_edges(start: np.ndarray, end: np.ndarray, vertex_count: int):
             differ = sorted_high[1:] != sorted_high[:-1]
         same &= ~differ
     return order, same, backward
+
+
+def _edge_ends(faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(start, end) int64 vertices of the directed edges of a block of faces, corner order.
+    Built per block, never for the whole mesh (docs/scale.md#memory-per-face); slice copies
+    are far faster than fancy indexing with [1, 2, 0]."""
+    start = faces.astype(np.int64)
+    end = np.empty_like(start)
+    end[:, :2] = start[:, 1:]
+    end[:, 2] = start[:, 0]
+    return start.ravel(), end.ravel()
+
+
+def corner_counts(corner_vertex: np.ndarray, vertex_count: int) -> np.ndarray:
+    """(V,) how many corners each vertex has: np.bincount's counts, counted in large blocks
+    so that its index copy (intp, twice an int32 array's bytes) stays a small part of the
+    corners (docs/scale.md#memory-per-face)."""
+    counts = np.zeros(vertex_count, dtype=np.intp)
+    block = max(COUNT_BLOCK, 1)
+    for lo in range(0, len(corner_vertex), block):
+        counts += np.bincount(corner_vertex[lo:lo + block], minlength=vertex_count)
+    return counts
 
 
 def _resort_collisions(order, backward, sorted_high, same, differ) -> None:
@@ -207,7 +223,7 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count):
     # face, next(second); likewise the corner at b, next(first), continues as `second`. This
     # rotation about each vertex is one-to-one, so the fans are its paths and cycles.
     successor = _rotation(first, second, faces.size)
-    valence = np.bincount(corner_vertex, minlength=vertex_count)
+    valence = corner_counts(corner_vertex, vertex_count)
     several = ~_one_fan_vertices(successor, corner_vertex, valence)
     if not several.any():  # every vertex is one closed fan (a smooth closed mesh): no split
         return unsplit

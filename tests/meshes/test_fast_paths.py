@@ -74,6 +74,7 @@ def _arrays(spec):
 def tiny_blocks(monkeypatch):
     for module in (topology, normals_module):
         monkeypatch.setattr(module, "BLOCK", 7)
+    monkeypatch.setattr(topology, "COUNT_BLOCK", 5)
 
 
 def _welded(positions, faces):
@@ -121,8 +122,8 @@ def test_narrow_keys_do_collide_and_runs_stay_whole(tiny_blocks, monkeypatch):
                         lambda *args: calls.append(1) or resort(*args))
     _, faces, vertex_count = _welded(*MESHES["shuffled torus"]())
     _narrow_keys(monkeypatch, faces, vertex_count, 0)
-    start, end = faces.ravel(), topology.next_vertices(faces)
-    order, same, backward = topology.sorted_edges(start, end, vertex_count)
+    start, end = faces.ravel(), faces[:, [1, 2, 0]].ravel()
+    order, same, backward = topology.sorted_edges(faces, vertex_count)
     assert calls
     np.testing.assert_array_equal(backward, start[order] > end[order])
     small = np.minimum(start, end)[order]
@@ -229,3 +230,10 @@ def test_with_normals_bit_for_bit(name, normals, crease, tiny_blocks):
     assert (fast.welded_vertices, fast.crease_splits, fast.watertight) == \
         (welded, splits, watertight)
     assert any("cancelled" in w for w in fast.warnings) == (cancelled > 0)
+
+
+@pytest.mark.parametrize("name", ["random 0", "cone 40", "bowtie"])
+def test_corner_counts_are_bincounts(name, tiny_blocks):
+    _, faces, vertex_count = _welded(*MESHES[name]())
+    counts = topology.corner_counts(faces.ravel(), vertex_count)
+    np.testing.assert_array_equal(counts, np.bincount(faces.ravel(), minlength=vertex_count))
