@@ -11,9 +11,9 @@ first bench's criterion, kept to show what it hides).
 
 from __future__ import annotations
 
-from app.bench.metrics import BUDGETS_LSB
 from app.bench.uncertainty import Interval
 from app.shading import CLASSIC, MODES
+from app.truth.metrics import BUDGETS_LSB
 
 CRITERIA = ("strict", "surface")
 

@@ -16,10 +16,10 @@ from app.bench.answer import pareto_front
 from app.bench.cases import PRIMARY_PLACEMENT, PRIMARY_SHININESS
 from app.bench.convergence import METRICS
 from app.bench.mach import MACH_SIGMA_DEG, angle_profile, curvature_response
-from app.bench.metrics import BUDGETS_LSB, error_image
 from app.frame import assert_finite
 from app.io import atomic_write
 from app.shading import CLASSIC, MODES
+from app.truth.metrics import BUDGETS_LSB, error_image
 from app.uniforms import frame_uniforms
 
 ZERO_FLOOR = 0.5  # an error of 0 LSB is drawn at 0.5 on the log axes

@@ -19,10 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.bench.metrics import highlight_row
-from app.bench.perceptual import luminance
-from app.bench.truth import TruthImage
 from app.frame import Frame
+from app.truth.analytic import TruthImage
+from app.truth.metrics import highlight_row
+from app.truth.perceptual import luminance
 
 MACH_SIGMA_DEG = 4.0  # the filter's width, in true surface angle
 GRID_PER_SIGMA = 8  # resampling steps per sigma

@@ -18,7 +18,6 @@ import numpy as np
 from app.bench import figures
 from app.bench.cases import FULL, PRIMARY_PLACEMENT, PRIMARY_SHININESS, QUICK
 from app.bench.mach import MACH_SIGMA_DEG
-from app.bench.metrics import BUDGETS_LSB, HIGHLIGHT_FRACTION, PERCENTILE
 from app.bench.readme import check_readme, update_readme
 from app.bench.report import render_report
 from app.bench.run import Runner
@@ -31,6 +30,7 @@ from app.gpu.drivers import is_software
 from app.io import atomic_write, discard_folder, publish_folder, staging_folder
 from app.machine import cpu_name, usable_cores
 from app.prepared import MeshCache
+from app.truth.metrics import BUDGETS_LSB, HIGHLIGHT_FRACTION, PERCENTILE
 
 MESHES_ENV = "SHADELAB_MESHES"  # where the shared test meshes are; default ../shared/meshes
 

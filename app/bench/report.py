@@ -6,8 +6,8 @@ from __future__ import annotations
 from app.bench.answer import CRITERIA, answer_sentence
 from app.bench.cases import PRIMARY_PLACEMENT, PRIMARY_SHININESS
 from app.bench.convergence import ASYMPTOTIC_ORDER, FIT_LEVELS
-from app.bench.metrics import BUDGETS_LSB
 from app.shading import CLASSIC, MODES
+from app.truth.metrics import BUDGETS_LSB
 
 NO_DEVICE = ("No hardware GPU was available to this run: every time here is Mesa llvmpipe, a "
              "software rasteriser on the CPU cores listed. On a hardware GPU the costs differ "
@@ -378,10 +378,11 @@ def _method_section(results: dict) -> list[str]:
     s = results["settings"]
     t = s["timing"]
     return [
-        "- **Ground truth** (`app/bench/truth.py`): for every pixel centre a float64 ray through "
-        "the same camera; the first hit of the true sphere, ellipsoid (the sphere under the "
-        "object's non-uniform scale) or torus, with its true normal, shaded in float64 by "
-        "`app/reference/shade.py` (the mirror of lighting.glsl) with the exact specular power. "
+        "- **Ground truth** (`app/truth/analytic.py`): for every pixel centre a float64 ray "
+        "through the same camera; the first hit of the true sphere, ellipsoid (the sphere "
+        "under the object's non-uniform scale) or torus, with its true normal, shaded in "
+        "float64 by `app/reference/shade.py` (the mirror of lighting.glsl) with the exact "
+        "specular power. "
         "docs/bench.md#ground-truth.",
         "- **Error**, per pixel the largest channel error, GPU − truth, in float intensity, "
         "8-bit LSB (GL's 8-bit output against the truth rounded as GL rounds) and sRGB LSB (the "

@@ -17,21 +17,21 @@ from app.bench.cases import PRIMARY_PLACEMENT, PRIMARY_SHININESS, Plan, Surface
 from app.bench.convergence import convergence, gouraud_regime, mean_edge_length
 from app.bench.costmodel import fit_cost_model
 from app.bench.mach import mach_band_stats
-from app.bench.metrics import error_stats
 from app.bench.stand_in import MeshCase, mesh_case
 from app.bench.temporal import highlight_peak, spin_angles, track_stats
 from app.bench.timing import Config, Timer, general_uniforms, geometry_cost
-from app.bench.truth import (
+from app.bench.work import Work
+from app.frame import assert_finite
+from app.prepared import MeshCache, PreparedScene, prepare_scene
+from app.shading import CLASSIC
+from app.truth.analytic import (
     cast,
     normal_error_degrees,
     shade_hits,
     surface_hits,
     with_exact_normals,
 )
-from app.bench.work import Work
-from app.frame import assert_finite
-from app.prepared import MeshCache, PreparedScene, prepare_scene
-from app.shading import CLASSIC
+from app.truth.metrics import error_stats
 from app.uniforms import frame_uniforms
 
 NORMALS = ("computed", "exact")  # the mesh's own vertex normals; the analytic ones

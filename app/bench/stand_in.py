@@ -1,8 +1,6 @@
-"""Stand-in truth for meshes with no analytic form (the bunny, Spot): Phong shading of a much
-finer Loop subdivision of the same mesh, same camera and lights.
-
-It is a stand-in, not the truth: Loop subdivision smooths (and slightly shrinks) the surface,
-so silhouettes differ and the fine image carries Phong's own (small) error. The report says so.
+"""The bench's stand-in cases for meshes with no analytic form (the bunny, Spot): each mesh
+file with its Loop-subdivided stand-in (app/truth/stand_in.py). The report says it is a
+stand-in, not the truth.
 """
 
 from __future__ import annotations
@@ -10,13 +8,11 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
-
-from app.bench.truth import TruthImage
 from app.loading import load
 from app.meshes import mesh_from_arrays
 from app.prepared import MeshCache, PreparedScene, prepare_scene
-from app.uniforms import frame_uniforms
+from app.truth.analytic import TruthImage
+from app.truth.stand_in import loop_subdivided, rendered_truth
 
 
 @dataclass(frozen=True)
@@ -32,20 +28,7 @@ class MeshCase:
 
     def truth(self, engine, size) -> TruthImage:
         """The fine mesh under Phong (float32 GPU image) and its specular term alone."""
-        frame = engine.render(self.fine, frame_uniforms(self.fine, size=size), "phong")
-        specular = engine.render(self.fine, frame_uniforms(self.fine, size=size,
-                                                           term_view="specular"), "phong")
-        nan = np.full((*frame.face.shape, 3), np.nan)
-        return TruthImage(frame.color.astype(np.float64), frame.face >= 0,
-                          specular.color.max(axis=2).astype(np.float64), nan, nan)
-
-
-def loop_subdivided(positions, faces, levels: int):
-    """Loop subdivision of the mesh welded by position (UV seams would split it)."""
-    import trimesh
-
-    welded = trimesh.Trimesh(positions, faces, process=True)
-    return trimesh.remesh.subdivide_loop(welded.vertices, welded.faces, iterations=levels)
+        return rendered_truth(engine.render, self.fine, size=size)
 
 
 def mesh_case(path: Path, levels: int, cache: MeshCache) -> MeshCase:

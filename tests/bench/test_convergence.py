@@ -13,10 +13,10 @@ from app.bench.convergence import (
     local_orders,
     mean_edge_length,
 )
-from app.bench.metrics import error_stats
-from app.bench.truth import cast, with_exact_normals
 from app.prepared import prepare_scene
 from app.shading import CLASSIC
+from app.truth.analytic import cast, with_exact_normals
+from app.truth.metrics import error_stats
 from app.uniforms import frame_uniforms
 
 SIZE = (256, 256)

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.bench.metrics import error_stats
-from app.bench.truth import cast
 from app.shading import CLASSIC
+from app.truth.analytic import cast
+from app.truth.metrics import error_stats
 from app.uniforms import frame_uniforms
 from tests.bench.scenes import sphere_scene
 

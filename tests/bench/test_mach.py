@@ -8,9 +8,9 @@ import pytest
 
 from app.bench.cases import SPHERE
 from app.bench.mach import curvature_response, mach_band_stats
-from app.bench.truth import cast
 from app.prepared import prepare_scene
 from app.shading import CLASSIC
+from app.truth.analytic import cast
 from app.uniforms import frame_uniforms
 
 SIGMA = np.radians(4.0)

@@ -9,9 +9,9 @@ import pytest
 from app.bench.cases import SPHERE, TORUS
 from app.bench.convergence import mean_edge_length
 from app.bench.temporal import highlight_peak, spin_angles, track_stats
-from app.bench.truth import cast
 from app.prepared import prepare_scene
 from app.shading import CLASSIC
+from app.truth.analytic import cast
 from app.uniforms import frame_uniforms
 
 SIZE = (128, 128)

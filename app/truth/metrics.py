@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.bench.perceptual import to_srgb8
-from app.bench.truth import TruthImage
 from app.frame import Frame
+from app.truth.analytic import TruthImage
+from app.truth.perceptual import to_srgb8
 
 HIGHLIGHT_FRACTION = 0.1  # highlight region: true specular >= this fraction of its peak
 PERCENTILE = 99.0
@@ -86,7 +86,11 @@ def _summary(per_pixel: np.ndarray, mask: np.ndarray, channels: np.ndarray | Non
 def error_stats(frame: Frame, truth: TruthImage, budgets=BUDGETS_LSB) -> dict:
     """Every statistic the bench reports for one frame (docs/bench-schema.md, *error*)."""
     r = regions(frame, truth)
-    e = signed_errors(frame, truth, r.union)  # everything below lives inside the union
+    return _stats(r, signed_errors(frame, truth, r.union), truth, budgets)
+
+
+def _stats(r: Regions, e: dict[str, np.ndarray], truth: TruthImage, budgets) -> dict:
+    """error_stats from the regions and the signed errors over their union."""
     both, highlight = r.both[r.union], r.highlight[r.union]
     true_peak = float(truth.color[r.highlight].max()) if highlight.any() else 0.0
     gpu_peak = float(e["gpu"][highlight].max()) if highlight.any() else 0.0
@@ -116,12 +120,37 @@ def error_stats(frame: Frame, truth: TruthImage, budgets=BUDGETS_LSB) -> dict:
     }
 
 
+def _over_union(r: Regions, values: np.ndarray) -> np.ndarray:
+    image = np.full(r.union.shape, np.nan)
+    image[r.union] = values
+    return image
+
+
 def error_image(frame: Frame, truth: TruthImage) -> np.ndarray:
     """(H, W) signed 8-bit error over the union of coverages, nan elsewhere."""
     r = regions(frame, truth)
-    image = np.full(r.union.shape, np.nan)
-    image[r.union] = signed_errors(frame, truth, r.union)["lsb"]
-    return image
+    return _over_union(r, signed_errors(frame, truth, r.union)["lsb"])
+
+
+@dataclass(frozen=True)
+class ErrorReport:
+    """One frame against its truth: the statistics and the signed images, from one pass."""
+
+    stats: dict  # error_stats
+    lsb: np.ndarray  # (H, W) float64 signed 8-bit error over the union, nan elsewhere
+    signed: np.ndarray  # (H, W) float64 signed float error (largest channel), nan elsewhere
+    signed_channels: np.ndarray  # (H, W, 3) float64 per-channel float error, nan elsewhere
+    regions: Regions
+
+
+def error_report(frame: Frame, truth: TruthImage, budgets=BUDGETS_LSB) -> ErrorReport:
+    """error_stats and the error images (error_image's, and the float error) at once."""
+    r = regions(frame, truth)
+    e = signed_errors(frame, truth, r.union)
+    channels = np.full((*r.union.shape, e["float_channels"].shape[1]), np.nan)
+    channels[r.union] = e["float_channels"]
+    return ErrorReport(_stats(r, e, truth, budgets), _over_union(r, e["lsb"]),
+                       _over_union(r, e["float"]), channels, r)
 
 
 def highlight_row(truth: TruthImage) -> int:

@@ -1,4 +1,4 @@
-"""Ground truth (app/bench/truth.py) against closed-form values at chosen pixels."""
+"""Ground truth (app/truth/analytic.py) against closed-form values at chosen pixels."""
 
 from __future__ import annotations
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from app.bench.cases import MATERIAL
-from app.bench.truth import Torus, cast, pixel_rays_view, surface_for
 from app.errors import ShadelabError
 from app.scene import Camera
 from app.shading import SPECULAR_MODELS
+from app.truth.analytic import Torus, cast, pixel_rays_view, surface_for
 from app.uniforms import frame_uniforms
 from tests.analytic import equation, unit
 from tests.bench.scenes import icosphere, sphere_scene, torus
@@ -177,8 +177,8 @@ def test_ellipsoid_truth_is_the_scaled_sphere_with_its_true_normals():
 
 def test_the_kind_of_analytic_surface_is_recognised_from_the_builtin_and_its_scale():
     from app.bench.cases import ELLIPSOID, SPHERE, TORUS
-    from app.bench.truth import analytic_kind
     from app.prepared import prepare_scene
+    from app.truth.analytic import analytic_kind
 
     kinds = [analytic_kind(prepare_scene(s.scene(1 if s is not TORUS else 8, (8, 8)))
                            .objects[0]) for s in (SPHERE, ELLIPSOID, TORUS)]
@@ -189,8 +189,8 @@ def test_the_kind_of_analytic_surface_is_recognised_from_the_builtin_and_its_sca
 
 def test_shading_cached_hits_equals_casting_and_refuses_another_camera():
     from app.bench.cases import SPHERE
-    from app.bench.truth import shade_hits, surface_hits
     from app.prepared import prepare_scene
+    from app.truth.analytic import shade_hits, surface_hits
 
     prepared = prepare_scene(SPHERE.scene(1, (32, 32)))
     uniforms = frame_uniforms(prepared)
@@ -210,8 +210,8 @@ def test_shading_cached_hits_equals_casting_and_refuses_another_camera():
 @pytest.mark.parametrize("surface_name", ["sphere", "ellipsoid", "torus"])
 def test_exact_normals_are_the_analytic_ones_and_change_nothing_else(surface_name):
     from app.bench import cases
-    from app.bench.truth import normal_error_degrees, with_exact_normals
     from app.prepared import prepare_scene
+    from app.truth.analytic import normal_error_degrees, with_exact_normals
 
     surface = {"sphere": cases.SPHERE, "ellipsoid": cases.ELLIPSOID,
                "torus": cases.TORUS}[surface_name]

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.bench.metrics import HIGHLIGHT_FRACTION, error_image, error_stats
-from app.bench.perceptual import luminance, srgb_decode, srgb_encode, to_srgb8
-from app.bench.truth import TruthImage
 from app.frame import Frame, to_unorm8
+from app.truth.analytic import TruthImage
+from app.truth.metrics import HIGHLIGHT_FRACTION, error_image, error_stats
+from app.truth.perceptual import luminance, srgb_decode, srgb_encode, to_srgb8
 
 
 def _truth(color, covered, specular):

@@ -22,13 +22,13 @@ from urllib.parse import parse_qsl
 
 import numpy as np
 
-from app.bench.perceptual import to_srgb8
 from app.errors import ShadelabError
 from app.frame import to_unorm8
 from app.layout.per_mode import MeshLayouts
 from app.prepared import PreparedObject, PreparedScene
 from app.reference.shade import Lighting, dot
 from app.transforms import translation
+from app.truth.perceptual import to_srgb8
 from app.uniforms import FrameUniforms
 
 ON_SURFACE = 1e-9  # |implicit distance| accepted as a hit after polishing (file units)

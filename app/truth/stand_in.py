@@ -1,0 +1,72 @@
+"""Stand-in truth for meshes with no analytic form: Phong shading of a Loop subdivision of
+the same meshes (each level has 4x the faces), with the same camera, lights and materials.
+
+It is a stand-in, not the truth: Loop subdivision smooths (and slightly shrinks) the surface,
+rounds off creases, so silhouettes differ and the fine image carries Phong's own (small)
+error. Whoever shows it says so (docs/error-view.md#truth).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from app.errors import ShadelabError
+from app.meshes import mesh_from_arrays
+from app.prepared import MeshCache, PreparedScene, prepare_scene
+from app.truth.analytic import TruthImage, file_positions
+from app.uniforms import frame_uniforms
+
+STAND_IN_MODE = "phong"  # the method the stand-in is shaded with
+MAX_STAND_IN_FACES = 4_000_000  # the finer mesh's faces: bounded time and memory
+
+
+def loop_subdivided(positions, faces, levels: int):
+    """Loop subdivision of the mesh welded by position (UV seams would split it)."""
+    import trimesh
+
+    welded = trimesh.Trimesh(positions, faces, process=True)
+    return trimesh.remesh.subdivide_loop(welded.vertices, welded.faces, iterations=levels)
+
+
+def subdivided_scene(prepared: PreparedScene, levels: int) -> PreparedScene:
+    """The scene with every object's mesh Loop-subdivided `levels` times; placement, normal
+    settings, crease angle and material kept. CPU only (no GL): runs on any thread. Refused
+    (ShadelabError) when the finer mesh would pass MAX_STAND_IN_FACES."""
+    fine_faces = prepared.face_count * 4 ** levels
+    if fine_faces > MAX_STAND_IN_FACES:
+        raise ShadelabError(f"a {4 ** levels}x finer stand-in of {prepared.face_count:,} faces "
+                            f"would have {fine_faces:,} (at most {MAX_STAND_IN_FACES:,})")
+    cache = MeshCache()
+    specs = []
+    for obj in prepared.objects:
+        fine_spec = f"{obj.spec.mesh}#loop{levels}"
+        if fine_spec not in cache.loaded:
+            vertices, faces = loop_subdivided(file_positions(obj), obj.mesh.faces, levels)
+            cache.loaded[fine_spec] = mesh_from_arrays(vertices, faces, None, name=fine_spec)
+        specs.append(replace(obj.spec, mesh=fine_spec))
+    return prepare_scene(replace(prepared.scene, objects=tuple(specs)), cache)
+
+
+def restaged(fine: PreparedScene, prepared: PreparedScene) -> PreparedScene:
+    """The stand-in with `prepared`'s current lights, materials and render options (its
+    geometry unchanged: `prepared` must have the geometry `fine` was subdivided from)."""
+    specs = tuple(replace(obj.spec, mesh=fine_obj.spec.mesh)
+                  for obj, fine_obj in zip(prepared.objects, fine.objects, strict=True))
+    objects = tuple(replace(fine_obj, spec=spec)
+                    for fine_obj, spec in zip(fine.objects, specs, strict=True))
+    return replace(fine, scene=replace(prepared.scene, objects=specs), objects=objects)
+
+
+def rendered_truth(render, fine: PreparedScene, camera=None, size=None, *,
+                   term_view: str = "full", show_normals: bool = False) -> TruthImage:
+    """The finer mesh under Phong (float32 image) and its specular term alone, as a
+    TruthImage. `render(prepared, uniforms, mode)` is an engine's render (GL: main thread)."""
+    frame = render(fine, frame_uniforms(fine, camera, size, term_view=term_view,
+                                        show_normals=show_normals), STAND_IN_MODE)
+    specular = render(fine, frame_uniforms(fine, camera, size, term_view="specular"),
+                      STAND_IN_MODE)
+    nan = np.full((*frame.face.shape, 3), np.nan)
+    return TruthImage(frame.color.astype(np.float64), frame.face >= 0,
+                      specular.color.max(axis=2).astype(np.float64), nan, nan)
