@@ -153,6 +153,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="gl (OpenGL through EGL) or numpy (the reference renderer)")
     p.add_argument("--samples", type=parse_samples, default=0, help="MSAA samples (default 0)")
     _specular_model_arg(p, "all")
+    p.add_argument("--error-map", action="store_true",
+                   help="write each method's error against the best truth instead: the "
+                   "signed heat map (.png) or the signed errors (.npz)")
     p.set_defaults(handler="app.capture:render_main")
 
     p = sub.add_parser("compare", help="GPU against the NumPy reference, per mode")

@@ -29,19 +29,24 @@ def triptych(frames: list[Frame], labels: list[str]) -> np.ndarray:
 
     Panel i occupies columns [i·W, (i+1)·W) and rows [bar, bar + H): pixel for pixel the
     single-mode image."""
+    return labelled_row([frame.color8 for frame in frames], labels)
+
+
+def labelled_row(images: list[np.ndarray], labels: list[str]) -> np.ndarray:
+    """(H, W, 3) uint8 images of one size side by side, each under its label."""
     from PIL import Image, ImageDraw
 
-    height, width = frames[0].color8.shape[:2]
+    height, width = images[0].shape[:2]
     bar = max(18, round(height * 0.07))
-    canvas = Image.new("RGB", (width * len(frames), height + bar), (32, 32, 32))
+    canvas = Image.new("RGB", (width * len(images), height + bar), (32, 32, 32))
     draw = ImageDraw.Draw(canvas)
     size = max(10, round(bar * 0.7))
     font = label_font(size)
     while size > 6 and max(draw.textlength(label, font=font) for label in labels) > width - 4:
         size -= 1  # long labels (method and model) on narrow panels: a smaller font
         font = label_font(size)
-    for i, (frame, label) in enumerate(zip(frames, labels, strict=True)):
-        canvas.paste(Image.fromarray(frame.color8, "RGB"), (i * width, bar))
+    for i, (image, label) in enumerate(zip(images, labels, strict=True)):
+        canvas.paste(Image.fromarray(np.ascontiguousarray(image), "RGB"), (i * width, bar))
         draw.text((i * width + width / 2, bar / 2), label, fill=(235, 235, 235), font=font,
                   anchor="mm")
     return np.asarray(canvas)

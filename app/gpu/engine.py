@@ -14,9 +14,12 @@ TARGET_CACHE = 4  # render targets kept: the bench alternates a few sizes and ki
 class GLEngine:
     name = "gl"
 
-    def __init__(self, ctx=None, target_limit: int = TARGET_CACHE):
+    def __init__(self, ctx=None, target_limit: int = TARGET_CACHE, renderer=None):
+        """`renderer`: draw through an existing Renderer (the viewer's, whose scene is already
+        uploaded) instead of one of its own; release() then leaves it alone."""
         self.ctx = ctx or shared_context()
-        self.renderer = Renderer(self.ctx)
+        self._owns_renderer = renderer is None
+        self.renderer = renderer or Renderer(self.ctx)
         self._targets: dict[tuple, OffscreenTarget] = {}  # least recently used first
         self.target_limit = target_limit
         self.renderer_string = renderer_string(self.ctx)
@@ -59,4 +62,5 @@ class GLEngine:
         for target in self._targets.values():
             target.release()
         self._targets.clear()
-        self.renderer.release()
+        if self._owns_renderer:
+            self.renderer.release()

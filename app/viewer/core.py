@@ -27,6 +27,8 @@ from app.scene import Camera, Scene
 from app.shading import CLASSIC, MODES
 from app.uniforms import frame_uniforms
 from app.viewer.cull import CullPolicy
+from app.viewer.error_text import screenshot_record, status
+from app.viewer.error_view import ErrorView, Panel
 from app.viewer.hud import listed
 from app.viewer.orbit import OrbitCamera
 from app.viewer.shot import save_new_png, screenshot_stem
@@ -91,6 +93,11 @@ class ViewerCore:
         self.screenshots: list[Path] = []
         self._screenshots_pending = 0
         self._staged_scene: Scene | None = None  # the last edited scene that staged cleanly
+        self.error_view = ErrorView(ctx, self.renderer)
+        self.panels: list[Panel] = []  # the error view's, one per view (empty when it is off)
+        self._display: OffscreenTarget | None = None  # the image with heat maps written in
+        self._shown: OffscreenTarget | None = None  # _display when this frame shows one
+        self._last_frame_at: float | None = None
 
     # ------------------------------------------------------------------ scenes
     def open(self, path, mode: str | None = None) -> None:
@@ -231,27 +238,67 @@ class ViewerCore:
         if self.state.advance(seconds):
             self.restage()
         views = self.last_views = self.views()
-        self.timer.measure(lambda: self._draw(views))
+        self.timer.measure_parts([(view.mode, lambda v=view: self._draw_view(v))
+                                  for view in views])
+        self._error_view(views)
         if self._screenshots_pending:
             count, self._screenshots_pending = self._screenshots_pending, 0
             self._screenshot(views, count)
         return True
 
-    def _draw(self, views: list[View]) -> None:
+    def _draw_view(self, view: View) -> None:
         fbo = self.target.msaa_fbo or self.target.fbo
-        background = self.prepared.scene.render.background
-        self.culled = False
-        for view in views:
-            cull = self.cull.may_cull(self.prepared, view.uniforms)
-            self.culled |= cull
-            self.renderer.draw(fbo, view.uniforms, view.mode, viewport=view.viewport,
-                               background=background, cull_back_faces=cull)
-            if self.state.wireframe:
-                self.renderer.draw_wireframe(fbo, view.uniforms, viewport=view.viewport)
+        if view is self.last_views[0]:
+            self.culled = False
+        cull = self.cull.may_cull(self.prepared, view.uniforms)
+        self.culled |= cull
+        self.renderer.draw(fbo, view.uniforms, view.mode, viewport=view.viewport,
+                           background=self.prepared.scene.render.background,
+                           cull_back_faces=cull)
+        if self.state.wireframe:
+            self.renderer.draw_wireframe(fbo, view.uniforms, viewport=view.viewport)
+
+    # ------------------------------------------------------------------ error view
+    def _error_view(self, views: list[View]) -> None:
+        """With the error view on (E): the views' error against the best truth, computed off
+        the frame loop; each view whose heat map is ready shows it instead of its image."""
+        now = time.monotonic()
+        if self._last_frame_at is not None:
+            self.error_view.note_frame(now - self._last_frame_at)
+        self._last_frame_at = now
+        self._shown = None
+        if not self.state.error_view:
+            self.panels = []
+            return
+        self.panels = self.error_view.update(self.prepared, views, now, self.state.term_view,
+                                             self.state.show_normals)
+        ready = [(view, panel.error_map) for view, panel in zip(views, self.panels,
+                                                                 strict=True)
+                 if panel.error_map is not None]
+        if not ready:
+            return
+        if self._display is None:
+            self._display = OffscreenTarget(self.ctx, self.size, 0, analysis=False)
+        source = self.target.fbo
+        if self.samples:
+            self.ctx.copy_framebuffer(self._resolved_fbo, self.target.msaa_fbo)
+            source = self._resolved_fbo
+        self.ctx.copy_framebuffer(self._display.fbo, source)
+        for view, item in ready:
+            self._display.color8.write(self.error_view.texture_rows(item),
+                                       viewport=view.viewport)
+        self._shown = self._display
+
+    def draw_ms(self, view: View) -> float | None:
+        """The running median of this view's own draw time."""
+        return self.timer.part_median_ms(view.mode)
 
     def present(self, window_fbo) -> None:
         """Copy the last drawn 3D image to the window's framebuffer (HUD goes on top)."""
         if not self.drawable:
+            return
+        if self._shown is not None:
+            self.ctx.copy_framebuffer(window_fbo, self._shown.fbo)
             return
         source = self.target.fbo
         if self.samples:
@@ -260,8 +307,9 @@ class ViewerCore:
         self.ctx.copy_framebuffer(window_fbo, source)
 
     def image(self):
-        """The displayed 3D image, (H, W, 3) uint8, row 0 at the top."""
-        return self.target.read()["color8"]
+        """The displayed 3D image (with the error view's heat maps where shown), (H, W, 3)
+        uint8, row 0 at the top."""
+        return (self._shown or self.target).read()["color8"]
 
     # ------------------------------------------------------------------ screenshots
     def _screenshot(self, views: list[View], count: int = 1) -> None:
@@ -273,11 +321,15 @@ class ViewerCore:
             "viewports": [list(view.viewport) for view in views],
             "term_view": self.state.term_view, "normals_as_colour": self.state.show_normals,
             "wireframe": self.state.wireframe, "light_angle": self.state.light_angle,
-            "samples": self.samples, "back_faces_skipped": self.culled})
+            "samples": self.samples, "back_faces_skipped": self.culled,
+            "error_view": self.state.error_view})
+        what = "compare" if self.state.compare else views[0].mode
+        if self.panels:
+            meta["error_view"] = json.dumps(screenshot_record(self))
+            what += "-error"
         image = self.image()
         for _ in range(count):
-            stem = screenshot_stem(Path(scene_name(self.prepared.scene)).stem,
-                                   "compare" if self.state.compare else views[0].mode,
+            stem = screenshot_stem(Path(scene_name(self.prepared.scene)).stem, what,
                                    len(self.screenshots) + 1)
             try:
                 path = save_new_png(self.screenshot_dir, stem, image, meta)
@@ -294,10 +346,16 @@ class ViewerCore:
         return MODES[self.state.mode].label
 
     def title(self) -> str:
-        return f"shadelab: {self.mode_label()} - {scene_name(self.prepared.scene)}"
+        errors = status(self)
+        shown = "" if errors is None else f", error view ({errors})"
+        return f"shadelab: {self.mode_label()}{shown} - {scene_name(self.prepared.scene)}"
 
     # ------------------------------------------------------------------ cleanup
     def _release_target(self) -> None:
+        self._shown = None
+        if self._display is not None:
+            self._display.release()
+            self._display = None
         if self._resolved_fbo is not None:
             parking_framebuffer(self.ctx).use()
             self._resolved_fbo.release()
@@ -308,6 +366,7 @@ class ViewerCore:
 
     def release(self) -> None:
         self._release_target()
+        self.error_view.release()
         self.renderer.release()
         self.timer.release()
         self.prepared = None

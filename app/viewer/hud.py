@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from app.shading import MODES, SPECULAR_MODEL_TABLE
+from app.viewer.error_text import error_lines
 
 
 def listed(values, unit: str = "") -> str:
@@ -44,6 +45,7 @@ def hud_lines(core) -> list[str]:
         mode_line,
         " | ".join(shown),
         frame_time_line(core.timer.median_ms, core.timer.source, renderer),
+        *error_lines(core),
         f"{prepared.face_count:,} triangles | "
         f"{prepared.vertex_count(state.mode):,} vertices drawn | "
         f"crease {listed(state.crease_angles, '°')} | normals {listed(state.normals)} | "

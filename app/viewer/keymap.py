@@ -35,6 +35,8 @@ BINDINGS: tuple[Binding, ...] = (
               f"{mode.label}: {mode.summary}") for mode in MODES.values()),
     Binding(("TAB",), "mode:next", "next shading method"),
     Binding(("c",), "compare", "comparison view: the methods side by side, same camera"),
+    Binding(("e",), "error_view", "error view: the method's signed error against the best "
+            "truth, in 8-bit LSB"),
     Binding(("w",), "wireframe", "wireframe overlay"),
     Binding(("n",), "normals", "normals as colour (view space, 0.5·N + 0.5)"),
     Binding(("t",), "term_view", "term view: full, ambient, diffuse, specular only"),

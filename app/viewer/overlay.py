@@ -9,6 +9,7 @@ from __future__ import annotations
 from imgui_bundle import imgui
 
 from app.shading import MODES
+from app.viewer.error_text import panel_line
 from app.viewer.hud import hud_lines
 from app.viewer.keymap import help_rows
 
@@ -52,8 +53,9 @@ def draw_help() -> None:
     imgui.end()
 
 
-def draw_comparison_labels(views, framebuffer_scale: float) -> None:
-    """Each method's name at the top of its viewport, and a divider between viewports."""
+def draw_comparison_labels(views, framebuffer_scale: float, core=None) -> None:
+    """Each method's name at the bottom of its viewport (above it, with the error view on,
+    the panel's own error and draw time), and a divider between viewports."""
     draw_list = imgui.get_foreground_draw_list()
     label = imgui.get_color_u32(imgui.ImVec4(*LABEL_COLOUR))
     divider = imgui.get_color_u32(imgui.ImVec4(*DIVIDER_COLOUR))
@@ -64,6 +66,13 @@ def draw_comparison_labels(views, framebuffer_scale: float) -> None:
         size = imgui.calc_text_size(text)
         draw_list.add_text(imgui.ImVec2(x + (width - size.x) / 2, height - size.y - 10), label,
                            text)
+        if core is not None and i < len(core.panels):
+            parts = panel_line(core, view, core.panels[i]).replace(" · ", ", ").split(", ")
+            for row, part in enumerate(reversed(parts)):  # narrow panels: one item a row
+                line = imgui.calc_text_size(part)
+                draw_list.add_text(imgui.ImVec2(x + max(2.0, (width - line.x) / 2),
+                                                height - size.y - 14 - (row + 1) * line.y),
+                                   label, part)
         if i:
             draw_list.add_line(imgui.ImVec2(x, 0), imgui.ImVec2(x, height), divider, 1.0)
 
@@ -71,6 +80,6 @@ def draw_comparison_labels(views, framebuffer_scale: float) -> None:
 def draw_overlays(core, views, framebuffer_scale: float) -> None:
     draw_hud(core)
     if core.state.compare:
-        draw_comparison_labels(views, framebuffer_scale)
+        draw_comparison_labels(views, framebuffer_scale, core)
     if core.state.show_help:
         draw_help()

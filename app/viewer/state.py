@@ -36,7 +36,7 @@ class Effect(enum.Flag):
 
 _TOGGLES = {"compare": "compare", "wireframe": "wireframe", "normals": "show_normals",
             "help": "show_help", "panel": "show_panel", "pause": "paused",
-            "light_orbit": "light_orbit"}
+            "light_orbit": "light_orbit", "error_view": "error_view"}
 _REQUESTS = {"reset_camera": Effect.RESET_CAMERA, "reload": Effect.RELOAD,
              "screenshot": Effect.SCREENSHOT, "quit": Effect.QUIT}
 
@@ -54,6 +54,7 @@ class ViewerState:
     light_angle: float = 0.0  # degrees about the scene camera's up axis
     show_help: bool = False
     show_panel: bool = True
+    error_view: bool = False  # the signed error against the best truth, not the image
 
     @classmethod
     def for_scene(cls, scene: Scene, mode: str | None = None) -> ViewerState:
@@ -97,7 +98,7 @@ class ViewerState:
     # ------------------------------------------------------------------ display
     def set_toggle(self, action: str, value: bool) -> Effect:
         """Switch the display toggle of key-map action `action` ("compare", "wireframe",
-        "normals", "help", "panel", "pause", "light_orbit") on or off."""
+        "normals", "help", "panel", "pause", "light_orbit", "error_view") on or off."""
         if action not in _TOGGLES:
             raise ValueError(f"unknown toggle {action!r}")
         setattr(self, _TOGGLES[action], bool(value))

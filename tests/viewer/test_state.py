@@ -59,7 +59,7 @@ def test_choosing_a_mode_leaves_the_comparison_view():
 @pytest.mark.parametrize(("action", "attribute"), [
     ("compare", "compare"), ("wireframe", "wireframe"), ("normals", "show_normals"),
     ("help", "show_help"), ("panel", "show_panel"), ("pause", "paused"),
-    ("light_orbit", "light_orbit")])
+    ("light_orbit", "light_orbit"), ("error_view", "error_view")])
 def test_toggles_flip_and_need_no_rework(action, attribute):
     s = state()
     before = getattr(s, attribute)
@@ -73,7 +73,7 @@ def test_toggles_flip_and_need_no_rework(action, attribute):
 
 @pytest.mark.parametrize(("action", "attribute"), [
     ("compare", "compare"), ("wireframe", "wireframe"), ("normals", "show_normals"),
-    ("light_orbit", "light_orbit"), ("pause", "paused")])
+    ("light_orbit", "light_orbit"), ("pause", "paused"), ("error_view", "error_view")])
 def test_the_panel_sets_toggles_and_term_views_through_methods(action, attribute):
     s = state()
     assert s.set_toggle(action, True) is Effect.NONE and getattr(s, attribute) is True
