@@ -10,6 +10,7 @@ _API = {
     "__version__": "app.version",
     "load": "app.api",
     "render": "app.api",
+    "show": "app.api",
     "load_scene": "app.scene_file",
     "ShadelabError": "app.errors",
     "MODES": "app.shading",

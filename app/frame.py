@@ -30,6 +30,12 @@ class Frame:
     def covered(self) -> np.ndarray:
         return self.face >= 0
 
+    def _repr_png_(self) -> bytes:
+        """The 8-bit image as a PNG: how a notebook (IPython, Jupyter) shows a Frame."""
+        from app.io import png_bytes
+
+        return png_bytes(self.color8, {"mode": self.mode, "engine": self.engine})
+
 
 def to_unorm8(color: np.ndarray) -> np.ndarray:
     """GL's float -> unorm8 conversion: rint(float32(clamp(x, 0, 1)) * 255), half to even.

@@ -234,14 +234,24 @@ def _remove(path) -> None:
 
 def write_png(path, rgb8: np.ndarray, text: dict[str, str] | None = None) -> Path:
     """8-bit RGB (row 0 at the top) with tEXt metadata chunks."""
+    return atomic_write(path, lambda f: _save_png(f, rgb8, text))
+
+
+def png_bytes(rgb8: np.ndarray, text: dict[str, str] | None = None) -> bytes:
+    """The PNG write_png writes, as bytes (a notebook's _repr_png_)."""
+    buffer = io.BytesIO()
+    _save_png(buffer, rgb8, text)
+    return buffer.getvalue()
+
+
+def _save_png(f, rgb8: np.ndarray, text: dict[str, str] | None) -> None:
     from PIL import Image, PngImagePlugin
 
     info = PngImagePlugin.PngInfo()
     for key, value in (text or {}).items():
         info.add_itxt(key, value) if not value.isascii() else info.add_text(key, value)
     image = Image.fromarray(np.ascontiguousarray(rgb8, np.uint8), "RGB")
-    return atomic_write(path, lambda f: image.save(f, format="PNG", pnginfo=info,
-                                                   compress_level=PNG_COMPRESS_LEVEL))
+    image.save(f, format="PNG", pnginfo=info, compress_level=PNG_COMPRESS_LEVEL)
 
 
 def write_npz(path, **arrays: np.ndarray) -> Path:
