@@ -53,6 +53,7 @@ def render_main(args) -> int:
 
 
 def _render_error_map(args, out, modes, models) -> int:
+    from app.error_map import lsb_text
     from app.error_output import check_error_map_request, error_maps, write_error_maps
 
     check_error_map_request(out, args.samples)
@@ -60,7 +61,7 @@ def _render_error_map(args, out, modes, models) -> int:
     prepared, frames, maps, truths = error_maps(path, modes, args.size, args.engine, models)
     write_error_maps(out, prepared, frames, maps, truths, args.engine)
     w, h = frames[0].size
-    numbers = "; ".join(f"{name} p99 {m.p99:g} LSB" for name, m in
+    numbers = "; ".join(f"{name} p99 {lsb_text(m.p99)} LSB" for name, m in
                         zip(panel_names(frames), maps, strict=True))
     print(f"shadelab: wrote {out} ({w}x{h} error map against {maps[0].truth_label}: "
           f"{numbers}; {args.engine})", file=sys.stderr)

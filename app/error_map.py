@@ -10,6 +10,7 @@ import numpy as np
 
 from app.frame import Frame
 from app.heatmap import heat_map
+from app.shading import MODES
 from app.truth.analytic import TruthImage
 from app.truth.metrics import ErrorReport, error_report
 
@@ -38,10 +39,15 @@ class ErrorMap:
     def max(self) -> float:
         return self.report.stats["union_lsb"]["max"]
 
+    @property
+    def caption(self) -> tuple[str, str]:
+        """What the heat map shows, in its own corner: the method's error, which truth."""
+        return f"{MODES[self.mode].label} − truth", self.truth_label
+
     @cached_property
     def image(self) -> np.ndarray:
-        """(H, W, 3) uint8: the heat map with its colour bar."""
-        return heat_map(self.report.lsb)
+        """(H, W, 3) uint8: the heat map with its colour bar and caption."""
+        return heat_map(self.report.lsb, self.caption)
 
     def line(self, draw_ms: float | None) -> str:
         """`error: p99 X LSB, highlight p99 Y LSB, max Z · draw T ms`."""

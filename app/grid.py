@@ -14,7 +14,7 @@ from app.error_output import panel_caption
 from app.errors import ShadelabError
 from app.frame import Frame, assert_finite
 from app.io import png_bytes, write_png
-from app.outputs import label_font, labelled_row, panel_labels
+from app.outputs import drawable, label_font, labelled_row, panel_labels
 from app.prepared import PreparedScene
 from app.rendering import render_frame
 from app.truth.choice import best_truth
@@ -67,5 +67,5 @@ def caption(width: int, text: str) -> np.ndarray:
 
     size = 13
     strip = Image.new("RGB", (width, size + 10), (32, 32, 32))
-    ImageDraw.Draw(strip).text((6, 5), text, fill=(235, 235, 235), font=label_font(size))
+    ImageDraw.Draw(strip).text((6, 5), drawable(text), fill=(235, 235, 235), font=label_font(size))
     return np.asarray(strip)

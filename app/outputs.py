@@ -14,6 +14,14 @@ from app.prepared import PreparedScene
 from app.shading import MODES, SPECULAR_MODEL_TABLE
 from app.uniforms import frame_uniforms
 
+# Pillow's built-in font has no glyph for these (it draws a box): their ASCII stand-ins
+_UNDRAWN = str.maketrans({"\u2212": "-", "\u00d7": "x", "\u2192": "->", "\u00b7": "|"})
+
+
+def drawable(text: str) -> str:
+    """`text` as label_font can draw it."""
+    return text.translate(_UNDRAWN)
+
 
 def label_font(size: int):
     from PIL import ImageFont
@@ -36,6 +44,7 @@ def labelled_row(images: list[np.ndarray], labels: list[str]) -> np.ndarray:
     """(H, W, 3) uint8 images of one size side by side, each under its label."""
     from PIL import Image, ImageDraw
 
+    labels = [drawable(label) for label in labels]
     height, width = images[0].shape[:2]
     bar = max(18, round(height * 0.07))
     canvas = Image.new("RGB", (width * len(images), height + bar), (32, 32, 32))

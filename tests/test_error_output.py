@@ -12,7 +12,7 @@ from PIL import Image
 from app import api
 from app.cli import main as cli_main
 from app.heatmap import heat_map
-from app.shading import CLASSIC
+from app.shading import CLASSIC, MODES
 from app.truth.analytic import cast
 from app.truth.metrics import error_stats
 from app.uniforms import frame_uniforms
@@ -56,9 +56,11 @@ def test_png_is_the_heat_map_of_the_8_bit_error(tmp_path):
     npz = tmp_path / "torus.npz"
     assert cli_main(["render", TORUS, "-o", str(npz), "--mode", "flat", "--size",
                      "{}x{}".format(*SIZE), "--error-map"]) == 0
-    assert np.array_equal(pixels, heat_map(np.load(npz)["error_lsb"].astype(np.float64)))
     (summary,) = json.loads(text["error_map"])
     assert summary["mode"] == "flat" and summary["truth"] == "truth: analytic"
+    caption = (f"{MODES['flat'].label} − truth", "truth: analytic")  # drawn into its corner
+    assert np.array_equal(pixels, heat_map(np.load(npz)["error_lsb"].astype(np.float64),
+                                           caption))
     assert text["mode"] == "flat" and text["size"] == "{}x{}".format(*SIZE)
 
 

@@ -4,7 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.heatmap import BAR_MIN_IMAGE, FULL_SCALE_LSB, OUTSIDE, colored, heat_map, scale_position
+from app.heatmap import (
+    BAR_MIN_IMAGE,
+    FULL_SCALE_LSB,
+    OUTSIDE,
+    TICK_SPACING,
+    TICKS_LSB,
+    bar_ticks,
+    colored,
+    heat_map,
+    scale_position,
+    tick_row,
+)
+from app.outputs import drawable
 
 
 def test_the_scale_is_symmetric_logarithmic_over_the_8_bit_range():
@@ -24,15 +36,49 @@ def test_signs_are_red_too_bright_and_blue_too_dark_and_zero_is_neutral():
     assert tuple(outside) == OUTSIDE
 
 
-def test_the_colour_bar_is_drawn_only_where_it_fits():
+def changed_box(image, plain) -> tuple[slice, slice]:
+    changed = np.any(image != plain, axis=2)
+    rows, columns = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+    return slice(rows.min(), rows.max() + 1), slice(columns.min(), columns.max() + 1)
+
+
+def test_the_colour_bar_is_drawn_only_where_it_fits_at_the_bottom_left():
     small = np.zeros((BAR_MIN_IMAGE[1] - 1, BAR_MIN_IMAGE[0]))
-    assert np.array_equal(heat_map(small), colored(small))
-    large = np.zeros((BAR_MIN_IMAGE[1], 2 * BAR_MIN_IMAGE[0]))
+    assert np.array_equal(heat_map(small, ("Flat − truth",)), colored(small))
+    assert not np.array_equal(heat_map(np.zeros(BAR_MIN_IMAGE[::-1])),
+                              colored(np.zeros(BAR_MIN_IMAGE[::-1])))
+    large = np.zeros((256, 384))  # a window's aspect
     image = heat_map(large)
     assert image.shape == (*large.shape, 3)
-    changed = np.any(image != colored(large), axis=2)
-    columns = np.flatnonzero(changed.any(axis=0))
-    assert columns.min() > large.shape[1] * 0.6  # at the right edge, the rest untouched
-    bar = image[:, columns.min():columns.max() + 1]
+    rows, columns = changed_box(image, colored(large))
+    # clear of the viewer's HUD (top left) and panel (right): the rest untouched
+    assert columns.stop < large.shape[1] * 0.4 and rows.start > large.shape[0] * 0.25
+    bar = image[rows, columns]
     assert (bar[..., 0].astype(int) - bar[..., 2] > 100).any()  # its red end
     assert (bar[..., 2].astype(int) - bar[..., 0] > 100).any()  # and its blue end
+
+
+def test_the_caption_is_at_the_top_right_wrapped_to_the_width():
+    errors = np.zeros((256, 160))
+    plain = heat_map(errors)
+    one = heat_map(errors, ("Phong − truth",))
+    line, columns = changed_box(one, plain)
+    assert line.stop < 40 and columns.start > 160 * 0.4 and columns.stop <= 160
+    label = "truth: Phong on a 4× finer mesh (12 → 48 faces, Loop-subdivided; not exact)"
+    wrapped = heat_map(errors, ("Phong − truth", label))
+    rows, columns = changed_box(wrapped, plain)
+    # the long label takes more lines than its own two, none past the edge
+    assert rows.stop - rows.start > 2.5 * (line.stop - line.start) and columns.stop <= 160
+
+
+def test_tick_labels_never_overlap_and_the_ends_are_always_there():
+    for bar_h, font_size in [(48, 8), (64, 8), (128, 10), (300, 14), (600, 14)]:
+        ticks = bar_ticks(bar_h, font_size)
+        assert ticks[0] == FULL_SCALE_LSB and ticks[-1] == -FULL_SCALE_LSB
+        rows = [tick_row(t, bar_h) for t in ticks]
+        assert (np.diff(rows) >= TICK_SPACING * font_size).all()
+    assert sorted(bar_ticks(600, 8)) == sorted(TICKS_LSB)  # a tall bar has them all
+
+
+def test_labels_are_drawn_in_glyphs_the_font_has():
+    assert drawable("4× finer, 12 → 48, GPU − truth · x") == "4x finer, 12 -> 48, GPU - truth | x"

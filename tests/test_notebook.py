@@ -58,7 +58,9 @@ def test_show_returns_a_grid_of_the_methods_with_their_errors():
     assert single.error_maps == [] and len(single.frames) == 1
 
 
-def test_the_example_notebook_executes():
+def test_the_example_notebook_executes(monkeypatch):
+    for name in ("DISPLAY", "WAYLAND_DISPLAY"):  # the kernel inherits it: EGL, no display
+        monkeypatch.delenv(name, raising=False)
     nbformat = pytest.importorskip("nbformat", reason="the test extra installs nbformat")
     nbclient = pytest.importorskip("nbclient", reason="the test extra installs nbclient")
     notebook = nbformat.read(NOTEBOOK, as_version=4)
