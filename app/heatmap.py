@@ -58,7 +58,8 @@ def colored(lsb: np.ndarray) -> np.ndarray:
 def heat_map(lsb: np.ndarray, caption: Sequence[str] = ()) -> np.ndarray:
     """The heat map of (H, W) signed LSB errors where the image is at least BAR_MIN_IMAGE:
     its colour bar at the bottom left (the viewer's HUD sits top left, its panel at the
-    right) and `caption` (what is measured, against which truth) at the top right."""
+    right) and `caption` (what is measured, against which truth) above the bar, or at the
+    top right where there is no room above it."""
     rgb = colored(lsb)
     height, width = lsb.shape
     if width < BAR_MIN_IMAGE[0] or height < BAR_MIN_IMAGE[1]:
@@ -71,12 +72,13 @@ def heat_map(lsb: np.ndarray, caption: Sequence[str] = ()) -> np.ndarray:
     image = Image.fromarray(rgb, "RGB")
     draw = ImageDraw.Draw(image)
     font = label_font(font_size)
-    _draw_bar(image, draw, font, font_size)
-    _draw_caption(draw, font, font_size, width, caption)
+    bar_top = _draw_bar(image, draw, font, font_size)
+    _draw_caption(draw, font, font_size, width, bar_top, caption)
     return np.asarray(image)
 
 
-def _draw_bar(image, draw, font, font_size: int) -> None:
+def _draw_bar(image, draw, font, font_size: int) -> int:
+    """The colour bar in its box at the bottom left; the box's top row."""
     from PIL import Image
 
     width, height = image.size
@@ -102,6 +104,7 @@ def _draw_bar(image, draw, font, font_size: int) -> None:
         draw.line((bar_x + bar_w, y, bar_x + bar_w + 2, y), fill=TEXT)
         draw.text((bar_x + bar_w + PAD, y), _tick_text(tick), fill=TEXT, font=font,
                   anchor="lm")
+    return y0
 
 
 def tick_row(lsb: int, bar_h: int) -> int:
@@ -118,21 +121,25 @@ def bar_ticks(bar_h: int, font_size: int) -> list[int]:
     return sorted(rows, reverse=True)
 
 
-def _draw_caption(draw, font, font_size: int, width: int, caption: Sequence[str]) -> None:
-    """The caption's lines, each wrapped to the image's width, right-aligned at the top."""
+def _draw_caption(draw, font, font_size: int, width: int, bar_top: int,
+                  caption: Sequence[str]) -> None:
+    """The caption's lines, each wrapped to the image's width: left-aligned just above the
+    colour bar's box, or right-aligned at the top where they do not fit above it."""
     from app.outputs import drawable
 
-    room = width - 4 * PAD
-    lines = [row for line in map(drawable, caption) for row in _wrapped(draw, font, line, room)]
+    lines = [row for line in map(drawable, caption)
+             for row in _wrapped(draw, font, line, width - 4 * PAD)]
     if not lines:
         return
     step = font_size + 3
     text_w = max(int(np.ceil(draw.textlength(line, font=font))) for line in lines)
-    x1 = width - PAD
-    x0 = max(0, x1 - text_w - 2 * PAD)
-    draw.rectangle((x0, PAD, x1 - 1, PAD + 2 * PAD + step * len(lines) - 3), fill=BAR_BACKING)
+    box_w, box_h = text_w + 2 * PAD, step * len(lines) + 2 * PAD - 3
+    x0, y0 = PAD, bar_top - PAD - box_h
+    if y0 < PAD:
+        x0, y0 = max(0, width - PAD - box_w), PAD
+    draw.rectangle((x0, y0, x0 + box_w - 1, y0 + box_h - 1), fill=BAR_BACKING)
     for row, line in enumerate(lines):
-        draw.text((x1 - PAD, 2 * PAD + row * step), line, fill=TEXT, font=font, anchor="ra")
+        draw.text((x0 + PAD, y0 + PAD + row * step), line, fill=TEXT, font=font)
 
 
 def _wrapped(draw, font, text: str, room: float) -> list[str]:

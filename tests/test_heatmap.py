@@ -58,17 +58,24 @@ def test_the_colour_bar_is_drawn_only_where_it_fits_at_the_bottom_left():
     assert (bar[..., 2].astype(int) - bar[..., 0] > 100).any()  # and its blue end
 
 
-def test_the_caption_is_at_the_top_right_wrapped_to_the_width():
+def test_the_caption_sits_above_the_bar_or_where_there_is_room_wrapped_to_the_width():
     errors = np.zeros((256, 160))
     plain = heat_map(errors)
+    bar_rows, bar_columns = changed_box(plain, colored(errors))
     one = heat_map(errors, ("Phong − truth",))
     line, columns = changed_box(one, plain)
-    assert line.stop < 40 and columns.start > 160 * 0.4 and columns.stop <= 160
-    label = "truth: Phong on a 4× finer mesh (12 → 48 faces, Loop-subdivided; not exact)"
+    assert line.stop < bar_rows.start and columns.start < 10  # just above the bar, left
+    label = "truth: Phong on a 4× finer mesh (12 faces Loop-subdivided to 48; not exact)"
     wrapped = heat_map(errors, ("Phong − truth", label))
     rows, columns = changed_box(wrapped, plain)
-    # the long label takes more lines than its own two, none past the edge
+    # the long label takes more lines than its own two, none past the edge nor on the bar
     assert rows.stop - rows.start > 2.5 * (line.stop - line.start) and columns.stop <= 160
+    assert rows.stop < bar_rows.start
+    low = np.zeros((BAR_MIN_IMAGE[1], 2 * BAR_MIN_IMAGE[0]))  # no room above its bar
+    plain = heat_map(low)
+    bar_rows, bar_columns = changed_box(plain, colored(low))
+    rows, columns = changed_box(heat_map(low, ("Phong − truth",)), plain)
+    assert rows.start < bar_rows.start and columns.start > bar_columns.stop  # top right
 
 
 def test_tick_labels_never_overlap_and_the_ends_are_always_there():

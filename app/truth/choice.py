@@ -31,7 +31,7 @@ def stand_in_label(coarse: PreparedScene, fine: PreparedScene) -> str:
     ratio = fine.face_count / coarse.face_count
     times = f"{ratio:.0f}" if abs(ratio - round(ratio)) < 5e-3 else f"{ratio:.2f}"
     return (f"truth: {MODES[STAND_IN_MODE].label} on a {times}× finer mesh "
-            f"({coarse.face_count:,} → {fine.face_count:,} faces, Loop-subdivided; not exact)")
+            f"({coarse.face_count:,} faces Loop-subdivided to {fine.face_count:,}; not exact)")
 
 
 def best_truth(prepared: PreparedScene, render, camera=None, size=None, *,

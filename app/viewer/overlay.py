@@ -55,7 +55,8 @@ def draw_help() -> None:
 
 def draw_comparison_labels(views, framebuffer_scale: float, core=None) -> None:
     """Each method's name at the bottom of its viewport (above it, with the error view on,
-    the panel's own error and draw time), and a divider between viewports."""
+    the panel's own error and draw time, at the right: the heat map's colour bar is at the
+    left), and a divider between viewports."""
     draw_list = imgui.get_foreground_draw_list()
     label = imgui.get_color_u32(imgui.ImVec4(*LABEL_COLOUR))
     divider = imgui.get_color_u32(imgui.ImVec4(*DIVIDER_COLOUR))
@@ -70,7 +71,7 @@ def draw_comparison_labels(views, framebuffer_scale: float, core=None) -> None:
             parts = panel_line(core, view, core.panels[i]).replace(" · ", ", ").split(", ")
             for row, part in enumerate(reversed(parts)):  # narrow panels: one item a row
                 line = imgui.calc_text_size(part)
-                draw_list.add_text(imgui.ImVec2(x + max(2.0, (width - line.x) / 2),
+                draw_list.add_text(imgui.ImVec2(x + max(2.0, width - line.x - 8),
                                                 height - size.y - 14 - (row + 1) * line.y),
                                    label, part)
         if i:

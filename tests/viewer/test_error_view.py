@@ -229,8 +229,8 @@ rotate = [20.0, 30.0, 0.0]
         viewer.act("error_view")
         settle(viewer)
         faces = viewer.prepared.face_count
-        label = (f"truth: Phong on a 4× finer mesh ({faces:,} → {4 * faces:,} faces, "
-                 "Loop-subdivided; not exact)")
+        label = (f"truth: Phong on a 4× finer mesh ({faces:,} faces Loop-subdivided to "
+                 f"{4 * faces:,}; not exact)")
         assert viewer.panels[0].truth_label == label
         assert label in hud_lines(viewer)
         shot, text = screenshot(viewer)
