@@ -59,14 +59,26 @@ def restaged(fine: PreparedScene, prepared: PreparedScene) -> PreparedScene:
     return replace(fine, scene=replace(prepared.scene, objects=specs), objects=objects)
 
 
+def truth_views(fine: PreparedScene, camera=None, size=None, *, term_view: str = "full",
+                show_normals: bool = False) -> tuple:
+    """The two renders of the finer mesh under Phong a stand-in truth is made of: the
+    uniforms of the image as shown and of its specular term alone."""
+    return (frame_uniforms(fine, camera, size, term_view=term_view, show_normals=show_normals),
+            frame_uniforms(fine, camera, size, term_view="specular"))
+
+
+def truth_from_renders(frame, specular) -> TruthImage:
+    """The stand-in truth from its two renders (truth_views, STAND_IN_MODE). CPU only."""
+    nan = np.full((*frame.face.shape, 3), np.nan)
+    return TruthImage(frame.color.astype(np.float64), frame.face >= 0,
+                      specular.color.max(axis=2).astype(np.float64), nan, nan)
+
+
 def rendered_truth(render, fine: PreparedScene, camera=None, size=None, *,
                    term_view: str = "full", show_normals: bool = False) -> TruthImage:
     """The finer mesh under Phong (float32 image) and its specular term alone, as a
     TruthImage. `render(prepared, uniforms, mode)` is an engine's render (GL: main thread)."""
-    frame = render(fine, frame_uniforms(fine, camera, size, term_view=term_view,
-                                        show_normals=show_normals), STAND_IN_MODE)
-    specular = render(fine, frame_uniforms(fine, camera, size, term_view="specular"),
-                      STAND_IN_MODE)
-    nan = np.full((*frame.face.shape, 3), np.nan)
-    return TruthImage(frame.color.astype(np.float64), frame.face >= 0,
-                      specular.color.max(axis=2).astype(np.float64), nan, nan)
+    shown, specular = truth_views(fine, camera, size, term_view=term_view,
+                                  show_normals=show_normals)
+    return truth_from_renders(render(fine, shown, STAND_IN_MODE),
+                              render(fine, specular, STAND_IN_MODE))

@@ -2,9 +2,10 @@
 as the heat map `shadelab render --error-map` writes (docs/error-view.md#viewer).
 
 The main thread notices when the views rest (the camera, lights, materials and size
-unchanged for REST_SECONDS) and then renders what only GL can: each view's analysis frame
-(float colour and face ids, exactly the frame `shadelab render` reads) and, for a stand-in
-truth, the finer mesh under Phong. The worker (app/viewer/truth_worker.py) does the rest:
+unchanged for REST_SECONDS) and then renders what only GL can, one render a frame (all at
+once would stall the frame they fall in): each view's analysis frame (float colour and face
+ids, exactly the frame `shadelab render` reads) and, for a stand-in truth, the finer mesh
+under Phong. The worker (app/viewer/truth_worker.py) does the rest:
 the analytic ray cast, the stand-in mesh, the statistics and the heat maps. A heat map is
 shown only for the view as drawn now; until it is ready the view shows the shaded image and
 its status says "computing".
@@ -14,7 +15,8 @@ from __future__ import annotations
 
 import hashlib
 import statistics
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -23,14 +25,20 @@ from app.errors import ShadelabError
 from app.frame import assert_finite
 from app.gpu.engine import GLEngine
 from app.prepared import PreparedScene
-from app.truth.analytic import shade_hits, surface_hits
+from app.truth.analytic import TruthImage, shade_hits, surface_hits
 from app.truth.choice import (
     ANALYTIC_LABEL,
     STAND_IN_LEVELS,
     has_analytic_truth,
     stand_in_label,
 )
-from app.truth.stand_in import rendered_truth, restaged, subdivided_scene
+from app.truth.stand_in import (
+    STAND_IN_MODE,
+    restaged,
+    subdivided_scene,
+    truth_from_renders,
+    truth_views,
+)
 from app.viewer.truth_worker import Worker
 
 REST_SECONDS = 0.2  # the views must stay unchanged this long before a truth is computed
@@ -52,6 +60,22 @@ class Panel:
         if self.status == "unavailable":
             return f"no truth: {self.reason}"
         return f"{self.truth_label}, computing..." if self.truth_label else "computing..."
+
+
+@dataclass
+class Staging:
+    """The GL renders one truth job needs, done on the main thread one a frame: the views'
+    analysis frames, then (a stand-in truth not yet had) the finer mesh's two renders."""
+
+    key: str
+    modes: tuple
+    label: str
+    prepared: PreparedScene
+    uniforms: object  # the views' (they share them: one key)
+    views: int  # how many of `steps` are analysis frames
+    known: TruthImage | None  # this key's truth, already had (only the frames are new)
+    steps: list  # callables, one GL render each
+    done: list = field(default_factory=list)  # their results, in order
 
 
 def uniforms_digest(uniforms) -> str:
@@ -96,6 +120,7 @@ class ErrorView:
         self._busy_frames: list[float] = []
         self.last_jobs: dict[str, dict] = {}  # slot -> timing of its last job
         self._rows: dict[int, tuple[ErrorMap, bytes]] = {}
+        self._staging: Staging | None = None
 
     # ------------------------------------------------------------------ per frame
     def update(self, prepared: PreparedScene, views, now: float, term_view: str = "full",
@@ -107,13 +132,16 @@ class ErrorView:
             self._maps.clear()
             self._failures.clear()
             self._truth = None
+            self._staging = None
         keys = [uniforms_digest(view.uniforms) for view in views]
+        if self._staging is not None and self._staging.key not in keys:
+            self._staging = None  # the views it was for have gone
         self._collect()
         if tuple(keys) != self._rest:
             self._rest, self._rest_since = tuple(keys), now
         analytic = self._is_analytic(prepared)
         if now - self._rest_since >= REST_SECONDS:
-            self._start(prepared, views, keys, analytic, term_view, show_normals)
+            self._advance(prepared, views, keys, analytic, term_view, show_normals)
         return [self._panel(view, key, analytic, prepared) for view, key in
                 zip(views, keys, strict=True)]
 
@@ -142,7 +170,27 @@ class ErrorView:
             self._analytic = (self._meshes, has_analytic_truth(prepared))
         return self._analytic[1]
 
-    def _start(self, prepared, views, keys, analytic, term_view, show_normals) -> None:
+    def _advance(self, prepared, views, keys, analytic, term_view, show_normals) -> None:
+        """One GL render towards the next truth job; the job goes to the worker once its
+        renders are done."""
+        if self._staging is None:
+            self._staging = self._next_staging(prepared, views, keys, analytic, term_view,
+                                               show_normals)
+            if self._staging is None:
+                return
+        staging = self._staging
+        try:
+            staging.done.append(staging.steps[len(staging.done)]())
+        except ShadelabError as exc:  # a float target this driver cannot allocate
+            self._failures[staging.key] = str(exc)
+            self._staging = None
+            return
+        if len(staging.done) == len(staging.steps):
+            self._staging = None
+            self.worker.submit(TRUTH, (staging.key, staging.modes), self._job(staging))
+
+    def _next_staging(self, prepared, views, keys, analytic, term_view, show_normals
+                      ) -> Staging | None:
         for key in dict.fromkeys(keys):
             missing = [view for view, k in zip(views, keys, strict=True)
                        if k == key and (key, view.mode) not in self._maps]
@@ -157,33 +205,38 @@ class ErrorView:
                 if fine is None:
                     continue  # being built (or failed: the panel says why)
                 label = stand_in_label(prepared, fine)
-            try:
-                frames = [self._analysis_frame(prepared, view) for view in missing]
-                if known is None and not analytic:
-                    uniforms = missing[0].uniforms
-                    known = rendered_truth(self._stand_in().render, restaged(fine, prepared),
-                                           uniforms.camera, uniforms.size,
-                                           term_view=term_view, show_normals=show_normals)
-            except ShadelabError as exc:  # a float target this driver cannot allocate
-                self._failures[key] = str(exc)
-                continue
-            self.worker.submit(TRUTH, (key, modes), self._job(
-                prepared, missing[0].uniforms, frames, known, label))
+            uniforms = missing[0].uniforms
+            steps = [partial(self._analysis_frame, prepared, view) for view in missing]
+            if known is None and not analytic:
+                staged = restaged(fine, prepared)
+                render = self._stand_in().render
+                steps += [partial(render, staged, view, STAND_IN_MODE) for view in
+                          truth_views(staged, uniforms.camera, uniforms.size,
+                                      term_view=term_view, show_normals=show_normals)]
+            return Staging(key, modes, label, prepared, uniforms, len(missing), known, steps)
+        return None
 
     def _analysis_frame(self, prepared, view):
         frame = self.analysis.render(prepared, view.uniforms, view.mode)
         assert_finite(frame)
         return frame
 
-    def _job(self, prepared, uniforms, frames, known, label):
+    def _job(self, staging: Staging):
+        frames, renders = staging.done[:staging.views], staging.done[staging.views:]
+
         def job():
-            truth = known if known is not None else self._cast(prepared, uniforms)
+            if staging.known is not None:
+                truth = staging.known
+            elif renders:
+                truth = truth_from_renders(*renders)
+            else:
+                truth = self._cast(staging.prepared, staging.uniforms)
             maps = {}
             for frame in frames:
-                item = error_map(frame, truth, label)
+                item = error_map(frame, truth, staging.label)
                 _ = item.image  # the heat map too, here and not on the frame loop
                 maps[frame.mode] = item
-            return truth, label, maps
+            return truth, staging.label, maps
         return job
 
     def _cast(self, prepared, uniforms):
