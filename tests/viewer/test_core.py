@@ -24,6 +24,7 @@ from app.uniforms import frame_uniforms
 from app.viewer.core import ViewerCore, load_for_view
 from app.viewer.hud import hud_lines
 from app.viewer.views import comparison_viewports, panel_camera
+from tests.viewer.cores import opened_core
 
 SPHERE = "builtin:icosphere?subdivisions=2"
 CUBE = "builtin:cube"
@@ -32,11 +33,8 @@ SIZE = (96, 64)
 
 @pytest.fixture
 def core(egl_ctx, tmp_path):
-    viewer = ViewerCore(egl_ctx, screenshot_dir=tmp_path / "shots")
-    viewer.open(SPHERE)
-    viewer.resize(SIZE)
-    yield viewer
-    viewer.release()
+    with opened_core(egl_ctx, tmp_path, SPHERE, SIZE) as viewer:
+        yield viewer
 
 
 def png(path) -> tuple[np.ndarray, dict]:

@@ -26,6 +26,7 @@ from app.viewer import error_view as error_view_module
 from app.viewer.core import Loaded, ViewerCore
 from app.viewer.hud import hud_lines
 from app.viewer.views import comparison_viewports, panel_camera
+from tests.viewer.cores import opened_core
 
 SPHERE = "builtin:uvsphere?segments=12&rings=8"
 MIXED = "builtin:icosphere?subdivisions=1"  # with a cube added: no analytic truth
@@ -36,11 +37,8 @@ LINE = r"error: p99 [\d.]+ LSB, highlight p99 [\d.]+ LSB, max [\d.]+ · draw [\d
 
 @pytest.fixture
 def core(egl_ctx, tmp_path):
-    viewer = ViewerCore(egl_ctx, screenshot_dir=tmp_path / "shots")
-    viewer.open(SPHERE)
-    viewer.resize(SIZE)
-    yield viewer
-    viewer.release()
+    with opened_core(egl_ctx, tmp_path, SPHERE, SIZE) as viewer:
+        yield viewer
 
 
 def settle(core, done=lambda core: all(p.status != "computing" for p in core.panels)):
@@ -222,10 +220,7 @@ mesh = "builtin:cube"
 translate = [1.2, 0.0, 0.0]
 rotate = [20.0, 30.0, 0.0]
 """)
-    viewer = ViewerCore(egl_ctx, screenshot_dir=tmp_path / "shots")
-    try:
-        viewer.open(scene)
-        viewer.resize(SIZE)
+    with opened_core(egl_ctx, tmp_path, scene, SIZE) as viewer:
         viewer.act("error_view")
         settle(viewer)
         faces = viewer.prepared.face_count
@@ -237,16 +232,11 @@ rotate = [20.0, 30.0, 0.0]
         rendered, render_text = render_error_map(tmp_path, str(scene), viewer.state.mode)
         assert np.array_equal(shot, rendered)
         assert render_text["truth"] == label
-    finally:
-        viewer.release()
 
 
 def test_a_truth_that_cannot_be_had_is_said_not_raised(egl_ctx, tmp_path, monkeypatch):
     monkeypatch.setattr("app.truth.stand_in.MAX_STAND_IN_FACES", 10)
-    viewer = ViewerCore(egl_ctx, screenshot_dir=tmp_path / "shots")
-    try:
-        viewer.open("builtin:cube")
-        viewer.resize(SIZE)
+    with opened_core(egl_ctx, tmp_path, "builtin:cube", SIZE) as viewer:
         viewer.act("error_view")
         settle(viewer)
         assert viewer.panels[0].status == "unavailable"
@@ -256,5 +246,3 @@ def test_a_truth_that_cannot_be_had_is_said_not_raised(egl_ctx, tmp_path, monkey
         image, _ = screenshot(viewer)  # the shaded image, as without the error view
         assert np.array_equal(image, api.render(viewer.prepared, viewer.state.mode, SIZE,
                                                 analysis=False).color8)
-    finally:
-        viewer.release()
