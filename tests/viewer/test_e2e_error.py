@@ -1,8 +1,9 @@
-"""The error view in a real window (Xvfb, `shadelab view`, xdotool): E shows the heat map and
-the HUD's numbers, C then E three panels with their own numbers, and the window keeps
-drawing while the truth is computed. What the HUD shows is read from the screenshots' text
-chunks (the viewer writes its HUD lines there), the heat map against `shadelab render
---error-map` of the same scene, mode and size."""
+"""The error view in a real window (Xvfb, `shadelab view`, xdotool): C then E shows three
+panels with their own numbers, E in the single view the heat map and the HUD's numbers, and
+the window keeps drawing while the truth is computed (the frame times meanwhile are
+printed; benchmarks/bench_error_view.py measures them). What the HUD shows is read from the
+screenshots' text chunks (the viewer writes its HUD lines there), the heat map against
+`shadelab render --error-map` of the same scene, mode and size."""
 
 from __future__ import annotations
 
@@ -36,14 +37,16 @@ def test_error_view_in_a_window(tmp_path):
     try:
         session = Session(display, tmp_path, scene, SIZE)
         session.wait(lambda: "Phong" in session.title(), START_SECONDS, "the first frame")
-        session.key("e")
-        session.wait(lambda: "error view (ready)" in session.title(), TRUTH_SECONDS,
-                     "the error view's truth")
-        single = session.screenshot()
         session.select("c", "Comparison")
+        session.key("e")
         session.wait(lambda: "error view (ready)" in session.title(), TRUTH_SECONDS,
                      "the comparison panels' truth")
         compare = session.screenshot()
+        session.key("c")  # the single view, the error view still on: its own truth
+        session.wait(lambda: "Comparison" not in session.title()
+                     and "error view (ready)" in session.title(), TRUTH_SECONDS,
+                     "the single view's truth")
+        single = session.screenshot()
         session.key("e")
         session.wait(lambda: "error view" not in session.title(), STEP_SECONDS,
                      "the error view to close")
@@ -60,6 +63,9 @@ def test_error_view_in_a_window(tmp_path):
     assert record["hud"][1] == "truth: analytic"
     job = record["jobs"]["truth"]
     assert job["frames_meanwhile"] >= 3, job  # the loop went on drawing during the cast
+    print(f"while the truth was computed ({job['seconds']:.2f} s): {job['frames_meanwhile']} "
+          f"frames, median {job['median_frame_ms']:.1f} ms, longest "
+          f"{job['longest_frame_ms']:.1f} ms")
     rendered_path = tmp_path / "render.png"
     assert cli_main(["render", scene, "-o", str(rendered_path), "--mode", "phong",
                      "--size", "{}x{}".format(*SIZE), "--error-map"]) == 0

@@ -202,6 +202,34 @@ def test_the_frame_loop_never_waits_for_the_truth(core, monkeypatch):
     assert job["frames_meanwhile"] >= 20 and job["longest_frame_ms"] is not None
 
 
+def test_the_truths_gl_renders_are_spread_one_a_frame(egl_ctx, tmp_path):
+    """Three panels and a stand-in truth: three analysis frames and the finer mesh's two
+    renders, each in a frame of its own (all in one would stall that frame)."""
+    with opened_core(egl_ctx, tmp_path, "builtin:cube", (3 * 140, 120)) as viewer:
+        viewer.act("compare")
+        viewer.act("error_view")
+        per_frame, calls = [], []
+        errors = viewer.error_view
+
+        def counted(render):
+            def wrapped(*args, **kwargs):
+                calls.append(1)
+                return render(*args, **kwargs)
+            return wrapped
+
+        errors.analysis.render = counted(errors.analysis.render)
+        stand_in = errors._stand_in()
+        stand_in.render = counted(stand_in.render)
+        deadline = time.monotonic() + WAIT_SECONDS
+        while not (viewer.panels and all(p.status == "ready" for p in viewer.panels)):
+            assert time.monotonic() < deadline, [p.text() for p in viewer.panels]
+            calls.clear()
+            assert viewer.frame(1 / 60)
+            per_frame.append(len(calls))
+            time.sleep(1 / 60)
+        assert sum(per_frame) == len(CLASSIC) + 2 and max(per_frame) == 1, per_frame
+
+
 def test_without_an_analytic_truth_the_stand_in_says_how_much_finer(egl_ctx, tmp_path):
     scene = tmp_path / "mixed.toml"
     scene.write_text(f"""
