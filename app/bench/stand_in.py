@@ -1,6 +1,6 @@
 """The bench's stand-in cases for meshes with no analytic form (the bunny, Spot): each mesh
-file with its Loop-subdivided stand-in (app/truth/stand_in.py). The report says it is a
-stand-in, not the truth.
+file with its Loop-subdivided stand-in, creases kept (app/truth/stand_in.py). The report
+says it is a stand-in, not the truth.
 """
 
 from __future__ import annotations
@@ -9,10 +9,9 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from app.loading import load
-from app.meshes import mesh_from_arrays
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.truth.analytic import TruthImage
-from app.truth.stand_in import loop_subdivided, rendered_truth
+from app.truth.stand_in import add_subdivided, rendered_truth
 
 
 @dataclass(frozen=True)
@@ -24,7 +23,8 @@ class MeshCase:
 
     @property
     def truth_kind(self) -> str:
-        return f"phong of loop-subdivided x{self.loop_levels} ({self.fine.face_count} faces)"
+        return (f"phong of loop-subdivided x{self.loop_levels}, creases kept "
+                f"({self.fine.face_count} faces)")
 
     def truth(self, engine, size) -> TruthImage:
         """The fine mesh under Phong (float32 GPU image) and its specular term alone."""
@@ -33,12 +33,10 @@ class MeshCase:
 
 def mesh_case(path: Path, levels: int, cache: MeshCache) -> MeshCase:
     scene = load(path, cache)  # the scene fitted around the mesh, as `shadelab render` has it
-    spec = scene.objects[0].mesh
-    source = cache.load(spec)
-    fine_spec = f"{spec}#loop{levels}"
-    if fine_spec not in cache.loaded:
-        vertices, faces = loop_subdivided(source.positions, source.faces, levels)
-        cache.loaded[fine_spec] = mesh_from_arrays(vertices, faces, None, name=fine_spec)
+    obj = scene.objects[0]
+    source = cache.load(obj.mesh)
+    fine_spec = add_subdivided(cache, obj.mesh, source.positions, source.faces, levels,
+                               obj.crease_angle)
     fine_scene = replace(scene, objects=tuple(replace(obj, mesh=fine_spec)
                                               for obj in scene.objects))
     return MeshCase(path.name, prepare_scene(scene, cache), prepare_scene(fine_scene, cache),

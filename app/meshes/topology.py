@@ -208,17 +208,12 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count):
     follow as groups vertex_count, vertex_count + 1, ... With crease_angle 180 (never split)
     the groups are exactly the welded vertices.
     """
-    first, second, watertight = edge_pairs(faces, vertex_count)
+    first, second, watertight = smooth_edge_pairs(faces, face_normals, crease_angle,
+                                                  vertex_count)
     corner_vertex = faces.ravel()
     unsplit = corner_vertex, vertex_count, watertight, np.arange(vertex_count)
     if crease_angle >= 180.0:
         return unsplit
-    # angle <= crease  <=>  chord |n1 - n2| <= 2 sin(crease / 2) for unit normals; the chord
-    # (unlike the dot product) is accurate for nearly parallel normals
-    limit = 2 * np.sin(min(np.radians(crease_angle) + ANGLE_TOLERANCE, np.pi) / 2)
-    joined = _within_chord(first, second, face_normals, limit**2)
-    if not joined.all():
-        first, second = first[joined], second[joined]
     # Across edge `first` (a->b) the corner at a continues as the corner at a in the other
     # face, next(second); likewise the corner at b, next(first), continues as `second`. This
     # rotation about each vertex is one-to-one, so the fans are its paths and cycles.
@@ -228,6 +223,23 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count):
     if not several.any():  # every vertex is one closed fan (a smooth closed mesh): no split
         return unsplit
     return _split_fans(successor, corner_vertex, valence, several, watertight)
+
+
+def smooth_edge_pairs(faces, face_normals, crease_angle, vertex_count):
+    """edge_pairs' (first, second, watertight), keeping only the pairs whose faces meet at
+    a dihedral angle of at most `crease_angle` degrees: the edges smooth shading joins.
+    Every other edge (boundary, shared by three or more faces, inconsistently wound, or
+    sharper) is a crease."""
+    first, second, watertight = edge_pairs(faces, vertex_count)
+    if crease_angle >= 180.0:
+        return first, second, watertight
+    # angle <= crease  <=>  chord |n1 - n2| <= 2 sin(crease / 2) for unit normals; the chord
+    # (unlike the dot product) is accurate for nearly parallel normals
+    limit = 2 * np.sin(min(np.radians(crease_angle) + ANGLE_TOLERANCE, np.pi) / 2)
+    joined = _within_chord(first, second, face_normals, limit**2)
+    if not joined.all():
+        first, second = first[joined], second[joined]
+    return first, second, watertight
 
 
 def _within_chord(first, second, face_normals, limit_squared) -> np.ndarray:

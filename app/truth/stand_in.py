@@ -1,9 +1,12 @@
-"""Stand-in truth for meshes with no analytic form: Phong shading of a Loop subdivision of
-the same meshes (each level has 4x the faces), with the same camera, lights and materials.
+"""Stand-in truth for meshes with no analytic form: Phong shading of a Loop subdivision that
+keeps the mesh's creases (each level has 4x the faces), with the same camera, lights and
+materials.
 
-It is a stand-in, not the truth: Loop subdivision smooths (and slightly shrinks) the surface,
-rounds off creases, so silhouettes differ and the fine image carries Phong's own (small)
-error. Whoever shows it says so (docs/error-view.md#truth).
+It is a stand-in, not the truth: Loop subdivision smooths (and slightly shrinks) the surface
+between the creases, so silhouettes differ and the fine image carries Phong's own (small)
+error. The creases (the edges the object's crease angle splits its normals along, and its
+boundary) stay sharp, and a flat face stays flat. Whoever shows it says so
+(docs/error-view.md#truth).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ import numpy as np
 
 from app.errors import ShadelabError
 from app.meshes import mesh_from_arrays
+from app.meshes.subdivision import loop_subdivide_creased
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.truth.analytic import TruthImage, file_positions
 from app.uniforms import frame_uniforms
@@ -22,31 +26,31 @@ STAND_IN_MODE = "phong"  # the method the stand-in is shaded with
 MAX_STAND_IN_FACES = 4_000_000  # the finer mesh's faces: bounded time and memory
 
 
-def loop_subdivided(positions, faces, levels: int):
-    """Loop subdivision of the mesh welded by position (UV seams would split it)."""
-    import trimesh
-
-    welded = trimesh.Trimesh(positions, faces, process=True)
-    return trimesh.remesh.subdivide_loop(welded.vertices, welded.faces, iterations=levels)
+def add_subdivided(cache: MeshCache, mesh: str, positions, faces, levels: int,
+                   crease_angle: float) -> str:
+    """Put into `cache` the mesh `mesh` (its `positions` and `faces`) welded by position (UV
+    seams and crease splits would cut it apart) and Loop-subdivided `levels` times, keeping
+    its creases of `crease_angle` degrees; returns the finer mesh's spec."""
+    fine_spec = f"{mesh}#loop{levels}@{float(crease_angle):g}"
+    if fine_spec not in cache.loaded:
+        vertices, fine_faces = loop_subdivide_creased(positions, faces, levels, crease_angle)
+        cache.loaded[fine_spec] = mesh_from_arrays(vertices, fine_faces, None, name=fine_spec)
+    return fine_spec
 
 
 def subdivided_scene(prepared: PreparedScene, levels: int) -> PreparedScene:
-    """The scene with every object's mesh Loop-subdivided `levels` times; placement, normal
-    settings, crease angle and material kept. CPU only (no GL): runs on any thread. Refused
-    (ShadelabError) when the finer mesh would pass MAX_STAND_IN_FACES."""
+    """The scene with every object's mesh Loop-subdivided `levels` times, its creases kept;
+    placement, normal settings, crease angle and material kept. CPU only (no GL): runs on
+    any thread. Refused (ShadelabError) when the finer mesh would pass MAX_STAND_IN_FACES."""
     fine_faces = prepared.face_count * 4 ** levels
     if fine_faces > MAX_STAND_IN_FACES:
         raise ShadelabError(f"a {4 ** levels}x finer stand-in of {prepared.face_count:,} faces "
                             f"would have {fine_faces:,} (at most {MAX_STAND_IN_FACES:,})")
     cache = MeshCache()
-    specs = []
-    for obj in prepared.objects:
-        fine_spec = f"{obj.spec.mesh}#loop{levels}"
-        if fine_spec not in cache.loaded:
-            vertices, faces = loop_subdivided(file_positions(obj), obj.mesh.faces, levels)
-            cache.loaded[fine_spec] = mesh_from_arrays(vertices, faces, None, name=fine_spec)
-        specs.append(replace(obj.spec, mesh=fine_spec))
-    return prepare_scene(replace(prepared.scene, objects=tuple(specs)), cache)
+    specs = tuple(replace(obj.spec, mesh=add_subdivided(
+        cache, obj.spec.mesh, file_positions(obj), obj.mesh.faces, levels,
+        obj.spec.crease_angle)) for obj in prepared.objects)
+    return prepare_scene(replace(prepared.scene, objects=specs), cache)
 
 
 def restaged(fine: PreparedScene, prepared: PreparedScene) -> PreparedScene:
