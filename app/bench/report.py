@@ -368,8 +368,9 @@ def _meshes(records: list[dict], meshes_dir) -> list[str]:
              f"{r['error']['union_lsb']['p99']:.0f}", f"{r['error']['highlight_float']['rms']:.5f}",
              r["error"]["silhouette_pixels"]] for r in records]
     return ["There is no analytic truth for these: the stand-in is **Phong shading of a "
-            "Loop-subdivided copy** (Loop smooths and slightly shrinks the surface, so "
-            "silhouettes differ and the stand-in has Phong's own small error).", "",
+            "copy Loop-subdivided with its creases kept** (between the creases Loop smooths "
+            "and slightly shrinks the surface, so silhouettes differ, and the stand-in has "
+            "Phong's own small error; docs/error-view.md#truth).", "",
             *_table(["mesh", "stand-in truth", "faces", "method", "draw ms", "RMS (float)",
                      "union p99 LSB", "highlight RMS (float)", "silhouette px"], rows)]
 

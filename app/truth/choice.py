@@ -1,7 +1,7 @@
 """Which truth a scene's error is measured against: the exact float64 ray caster when every
 object is an analytic builtin (sphere, scaled sphere, torus), otherwise Phong on a
-Loop-subdivided stand-in of the same meshes, which says it is not exact
-(docs/error-view.md#truth)."""
+stand-in of the same meshes Loop-subdivided with their creases kept, which says it is not
+exact (docs/error-view.md#truth)."""
 
 from __future__ import annotations
 
