@@ -8,7 +8,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import trimesh
+from PIL import Image
 
+from app.cli import main as cli_main
 from app.loading import load
 from app.meshes import load_mesh, mesh_from_arrays
 from app.meshes.normals import face_geometry
@@ -212,3 +214,19 @@ def test_the_stand_in_of_a_non_manifold_mesh_is_prepared():
     fine = subdivided_scene(prepare_scene(scene, cache), 1)
     assert fine.face_count == 4 * len(faces)
     assert np.isfinite(fine.objects[0].mesh.positions).all()
+
+
+def test_render_error_map_of_a_non_manifold_file_measures_against_its_stand_in(tmp_path):
+    """Loop subdivision without creases refuses a connected mesh with an edge of three
+    faces; this one makes that edge a crease and carries on."""
+    positions, faces = _fin_and_bow_tie()
+    mesh = tmp_path / "fin.obj"
+    mesh.write_text("".join(f"v {x} {y} {z}\n" for x, y, z in positions)
+                    + "".join(f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in faces))
+    out = tmp_path / "fin.png"
+    assert cli_main(["render", str(mesh), "-o", str(out), "--size", "128x96",
+                     "--error-map"]) == 0
+    with Image.open(out) as image:
+        assert image.size == (128, 96)
+        assert image.info["truth"] == ("truth: Phong on a 4× finer mesh (5 faces "
+                                       "Loop-subdivided to 20; not exact)")
