@@ -63,10 +63,10 @@ def subdivide_once(vertices, faces, corner_crease):
     end = np.roll(faces, -1, axis=1).ravel()
     opposite = np.roll(faces, -2, axis=1).ravel()  # the corner across from edge c
     low, high = np.minimum(start, end), np.maximum(start, end)
-    keys, corner, edge_of = np.unique(low * vertex_count + high, return_index=True,
-                                      return_inverse=True)
+    _, corner, edge_of = np.unique(low * vertex_count + high, return_index=True,
+                                   return_inverse=True)  # one key per undirected edge
     edge_of = edge_of.ravel()
-    edge_count = len(keys)
+    edge_count = len(corner)
     ends = np.stack([low[corner], high[corner]], axis=1)  # (E, 2) its two vertices
     faces_at = np.bincount(edge_of, minlength=edge_count)
     crease = (faces_at != 2) | (np.bincount(edge_of, weights=corner_crease,
@@ -114,6 +114,6 @@ def _vertex_points(vertices, ends, crease):
     beta = (40.0 - (2.0 * np.cos(2 * np.pi / k) + 3) ** 2) / (64 * k)
     smooth = beta[:, None] * neighbour_sum + (1 - k * beta)[:, None] * vertices
     on_crease = 0.75 * vertices + crease_sum / 8.0
-    rule = np.minimum(crease_valence, CREASE_RULE_EDGES + 1)[:, None]
-    points = np.where((rule < CREASE_RULE_EDGES) & (valence > 0)[:, None], smooth, vertices)
-    return np.where(rule == CREASE_RULE_EDGES, on_crease, points)
+    creases = crease_valence[:, None]
+    points = np.where((creases < CREASE_RULE_EDGES) & (valence > 0)[:, None], smooth, vertices)
+    return np.where(creases == CREASE_RULE_EDGES, on_crease, points)
