@@ -12,10 +12,12 @@ triangle into four (the children in trimesh's order) and moves the points:
   rule (1 - k beta) v + beta * (sum of its k neighbours), with Loop's
   beta = (5/8 - (3/8 + 1/4 cos(2 pi / k))^2) / k, the one trimesh.remesh.subdivide_loop
   uses, so a mesh without creases gives trimesh's result; 2 (crease) 3/4 v + 1/8 of each
-  crease neighbour; 3 or more (corner) v itself.
+  crease neighbour; 3 or more (corner) v itself. A vertex on two crease edges that turn
+  there by more than the crease angle (a boundary's corner, say a sheet's) is a corner too:
+  the angle that decides where the surface is smooth decides where its crease curves are.
 
 The halves of a crease edge stay creases at every later level, whatever their dihedral angle
-then is; the edges inside a face never are. So a corner stays a corner and a crease curve is
+then is; the edges inside a face never are; a corner stays a corner. So a crease curve is
 subdivided as a curve of its own (the cubic B-spline rule), which keeps a cube's faces flat and
 a cylinder's rim in its plane (docs/error-view.md#truth).
 """
@@ -25,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.meshes.normals import face_geometry
-from app.meshes.topology import smooth_edge_pairs, weld_rows
+from app.meshes.topology import ANGLE_TOLERANCE, smooth_edge_pairs, weld_rows
 
 CREASE_RULE_EDGES = 2  # crease edges at a vertex on a crease curve (more: a corner, fixed)
 
@@ -49,31 +51,63 @@ def loop_subdivide_creased(positions, faces, levels: int, crease_angle: float):
     vertices = np.asarray(positions, dtype=np.float64)[welded_first]
     faces = welded_id[np.asarray(faces)].astype(np.int64)
     crease = crease_edges(vertices, faces, crease_angle)
+    corner = sharp_turns(vertices, faces, crease, crease_angle)
     for _ in range(levels):
-        vertices, faces, crease = subdivide_once(vertices, faces, crease)
+        vertices, faces, crease = subdivide_once(vertices, faces, crease, corner)
+        corner = np.concatenate([corner, np.zeros(len(vertices) - len(corner), dtype=bool)])
     return vertices, faces
 
 
-def subdivide_once(vertices, faces, corner_crease):
-    """One level, `corner_crease` (3F,) the crease flags of the faces' edges (as crease_edges):
-    (vertices, faces, the flags of the new faces' edges). The even vertices come first, in
-    order; then one new vertex per edge."""
-    vertex_count = len(vertices)
+def sharp_turns(vertices, faces, corner_crease, crease_angle: float) -> np.ndarray:
+    """(V,) the vertices on exactly two crease edges whose directions turn there by more
+    than `crease_angle` degrees (a straight crease turns by 0)."""
+    ends = np.unique(_undirected(faces)[corner_crease], axis=0)  # each crease edge once
+    at = np.concatenate([ends[:, 0], ends[:, 1]])
+    other = np.concatenate([ends[:, 1], ends[:, 0]])
+    order = np.argsort(at, kind="stable")
+    at, other = at[order], other[order]
+    count = np.bincount(at, minlength=len(vertices))
+    first = np.flatnonzero((count[at] == CREASE_RULE_EDGES)
+                           & np.r_[True, at[1:] != at[:-1]])  # the first of each such pair
+    vertex = at[first]
+    incoming = vertices[vertex] - vertices[other[first]]
+    outgoing = vertices[other[first + 1]] - vertices[vertex]
+    turn = np.arctan2(np.linalg.norm(np.cross(incoming, outgoing), axis=1),
+                      (incoming * outgoing).sum(axis=1))
+    sharp = np.zeros(len(vertices), dtype=bool)
+    sharp[vertex[turn > np.radians(crease_angle) + ANGLE_TOLERANCE]] = True
+    return sharp
+
+
+def _undirected(faces) -> np.ndarray:
+    """(3F, 2) the ends of each face's edge (edge c: corner c's vertex -> the next corner's),
+    the smaller first."""
     start = faces.ravel()
     end = np.roll(faces, -1, axis=1).ravel()
+    return np.stack([np.minimum(start, end), np.maximum(start, end)], axis=1)
+
+
+def subdivide_once(vertices, faces, corner_crease, corner=None):
+    """One level, `corner_crease` (3F,) the crease flags of the faces' edges (as
+    crease_edges), `corner` (V,) vertices kept fixed whatever their crease edges (as
+    sharp_turns): (vertices, faces, the flags of the new faces' edges). The even vertices
+    come first, in order; then one new vertex per edge."""
+    vertex_count = len(vertices)
     opposite = np.roll(faces, -2, axis=1).ravel()  # the corner across from edge c
-    low, high = np.minimum(start, end), np.maximum(start, end)
-    _, corner, edge_of = np.unique(low * vertex_count + high, return_index=True,
-                                   return_inverse=True)  # one key per undirected edge
+    low, high = _undirected(faces).T
+    _, first_of, edge_of = np.unique(low * vertex_count + high, return_index=True,
+                                     return_inverse=True)  # one key per undirected edge
     edge_of = edge_of.ravel()
-    edge_count = len(corner)
-    ends = np.stack([low[corner], high[corner]], axis=1)  # (E, 2) its two vertices
+    edge_count = len(first_of)
+    ends = np.stack([low[first_of], high[first_of]], axis=1)  # (E, 2) its two vertices
     faces_at = np.bincount(edge_of, minlength=edge_count)
     crease = (faces_at != 2) | (np.bincount(edge_of, weights=corner_crease,
                                             minlength=edge_count) > 0)
 
     odd = _edge_points(vertices, ends, crease, _sums(edge_of, vertices[opposite], edge_count))
     even = _vertex_points(vertices, ends, crease)
+    if corner is not None:
+        even[corner] = vertices[corner]
 
     odd_of = edge_of.reshape(-1, 3) + vertex_count  # the new vertex on each face's edges
     v0, v1, v2 = faces.T

@@ -105,24 +105,38 @@ def _tube():
     return np.asarray(welded.vertices), np.asarray(welded.faces)
 
 
+def _corner_edges(faces):
+    """(3F, 2) each face's edge (corner c's vertex, the next corner's)."""
+    return np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
+
+
 def _boundary_edges(faces):
-    edges = np.sort(np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2), axis=1)
+    edges = np.sort(_corner_edges(faces), axis=1)
     unique, count = np.unique(edges, axis=0, return_counts=True)
     return unique[count == 1]
 
 
-def test_an_open_surfaces_boundary_follows_the_crease_rule():
+def test_an_open_surfaces_boundary_follows_the_crease_rule_and_keeps_its_corners():
+    """A half tube (a half cylinder's side, 16 sections, one row): its boundary is two half
+    circles (turning 11.25 degrees at each vertex) and two straight sides along the axis,
+    meeting them at right angles in four corners."""
     positions, faces = _tube()
     boundary = _boundary_edges(faces)
-    assert len(boundary) > 0
-    vertices, fine_faces = loop_subdivide_creased(positions, faces, 1, 180.0)  # no dihedral
+    assert not (crease_edges(positions, faces, DEFAULT_CREASE)
+                & ~np.isin(_corner_edges(faces), boundary).all(axis=1)).any()  # no dihedral
+    vertices, fine_faces = loop_subdivide_creased(positions, faces, 1, DEFAULT_CREASE)
     ends = np.unique(boundary)
+    assert np.array_equal(ends, np.arange(len(positions)))  # every vertex on the boundary
     neighbour_sum = np.zeros_like(positions)
     np.add.at(neighbour_sum, boundary[:, 0], positions[boundary[:, 1]])
     np.add.at(neighbour_sum, boundary[:, 1], positions[boundary[:, 0]])
-    assert (np.bincount(boundary.ravel()) [ends] == 2).all()  # each on one boundary curve
-    expected = 0.75 * positions[ends] + neighbour_sum[ends] / 8
-    np.testing.assert_allclose(vertices[ends], expected, rtol=0, atol=ROUNDING)
+    assert (np.bincount(boundary.ravel()) == 2).all()  # each on one boundary curve
+    corners = (np.abs(positions[:, 0]) == 0.5) & (np.abs(positions[:, 2]) == 0.5)
+    assert corners.sum() == 4
+    expected = np.where(corners[:, None], positions, 0.75 * positions + neighbour_sum / 8)
+    np.testing.assert_allclose(vertices[:len(positions)], expected, rtol=0, atol=ROUNDING)
+    twice = loop_subdivide_creased(positions, faces, 2, DEFAULT_CREASE)[0]
+    assert np.array_equal(twice[:len(positions)][corners], positions[corners])  # still
     # the fine boundary: each coarse boundary edge halved at its midpoint
     fine_boundary = _boundary_edges(fine_faces)
     assert len(fine_boundary) == 2 * len(boundary)
@@ -132,10 +146,10 @@ def test_an_open_surfaces_boundary_follows_the_crease_rule():
     assert (distance < ROUNDING).all()
 
 
-def _skirted_disc(count=8, tilt=40.0):
+def _skirted_disc(count=16, tilt=40.0):
     """A flat disc (a fan about the centre, radius 1) with a skirt going down from its rim
     at `tilt` degrees, then bending back 30 degrees: an open surface whose rim folds by
-    `tilt` degrees between face normals."""
+    a little more than `tilt` degrees between face normals (its faces are chords)."""
     angle = 2 * np.pi * np.arange(count) / count
     def ring(radius, z):
         return np.stack([radius * np.cos(angle), radius * np.sin(angle), np.full(count, z)],
@@ -155,11 +169,10 @@ def _skirted_disc(count=8, tilt=40.0):
 
 def test_only_the_halves_of_crease_edges_are_creases_at_the_next_level():
     positions, faces = _skirted_disc()
-    crease = crease_edges(positions, faces, 35.0)  # the rim (40 degrees) and the boundary
-    assert crease.sum() == 8 + 8 + 8  # rim edges (two corner edges each) and the boundary
+    crease = crease_edges(positions, faces, 35.0)  # the rim (40.5 degrees) and the boundary
+    assert crease.sum() == 16 + 16 + 16  # rim edges (two corner edges each), the boundary
     vertices, fine_faces, fine_crease = subdivide_once(positions, faces, crease)
-    coarse = {tuple(sorted(edge)) for edge in
-              np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)[crease]}
+    coarse = {tuple(sorted(edge)) for edge in _corner_edges(faces)[crease]}
     start, end = fine_faces.ravel(), np.roll(fine_faces, -1, axis=1).ravel()
     halves = 0
     for a, b, flagged in zip(start, end, fine_crease, strict=True):
@@ -173,11 +186,12 @@ def test_only_the_halves_of_crease_edges_are_creases_at_the_next_level():
 
 
 def test_an_open_mesh_creased_only_at_its_boundary_gives_trimeshs_subdivision():
-    """With a crease angle of 43 degrees the rim (42.2 between face normals) is smooth and
-    the outer boundary is the only crease. No interior edge joins two boundary vertices
-    here, so trimesh's boundary rule is the crease rule: two levels equal trimesh's."""
+    """With a crease angle of 43 degrees the rim (40.5 between face normals) is smooth and
+    the outer boundary (turning 22.5 degrees at each vertex) is the only crease. No interior
+    edge joins two boundary vertices here, so trimesh's boundary rule is the crease rule: two
+    levels equal trimesh's."""
     positions, faces = _skirted_disc()
-    assert crease_edges(positions, faces, 43.0).sum() == 8  # the outer boundary's edges
+    assert crease_edges(positions, faces, 43.0).sum() == 16  # the outer boundary's edges
     twice = loop_subdivide_creased(positions, faces, 2, 43.0)
     expected = trimesh.remesh.subdivide_loop(positions, faces, iterations=2)
     np.testing.assert_allclose(_corner_positions(*twice), _corner_positions(*expected),
