@@ -1,4 +1,5 @@
-"""Meshes: loading (files and builtins), validation, welding and normals, crease splitting.
+"""Meshes: loading (files and builtins), validation, welding and normals, crease splitting,
+and Loop subdivision that keeps the creases (subdivision.py).
 
 file / builtin -> load_mesh -> MeshData (validated arrays) -> with_normals -> MeshWithNormals.
 Everything here is NumPy float64 on the CPU; nothing imports GL.
