@@ -74,9 +74,9 @@ def agreement(gl: Frame, ref: Frame, prepared) -> tuple[Agreement, np.ndarray]:
     covered = gl.face >= 0
     agree = covered & (gl.face == ref.face)
     error = np.abs(gl.color.astype(np.float64) - ref.color.astype(np.float64)).max(axis=-1)
-    alpha, diffuse_scale, specular_scale = material_images(prepared, ref.face)
+    alpha, diffuse_scale, specular_scale, colour_scale = material_images(prepared, ref.face)
     tolerance = colour_tolerance(ref.color, gl.mode, alpha, diffuse_scale, specular_scale,
-                                 prepared.scene.render.specular)
+                                 colour_scale, prepared.scene.render.specular)
     e = error[agree]
     ratio = (error / tolerance)[agree]
     d8 = np.abs(gl.color8.astype(np.int16) - ref.color8.astype(np.int16))[agree]

@@ -11,8 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
+from app.errors import ShadelabError
 from app.layout import build_layout
-from app.meshes import load_mesh, with_normals
+from app.meshes import with_normals
+from app.meshes.load import read_mesh_parts
 from app.scene import SceneObject
 from app.scene_file import load_scene
 
@@ -31,17 +33,27 @@ def info_report(path: str) -> dict:
     """{"source", "kind": "mesh" | "scene", "objects": [one statistics dict per mesh]}."""
     if path.lower().endswith(".toml") and not path.startswith("builtin:"):
         scene = load_scene(path)
-        objects = [mesh_statistics(obj.mesh, obj.normals, obj.crease_angle)
+        objects = [mesh_statistics(obj.mesh, obj.normals, obj.crease_angle, obj.winding)
                    for obj in scene.objects]
         return {"source": path, "kind": "scene", "objects": objects}
     return {"source": path, "kind": "mesh", "objects": [mesh_statistics(path)]}
 
 
 def mesh_statistics(spec: str, normals: str = SceneObject.normals,
-                    crease_angle: float = SceneObject.crease_angle) -> dict:
-    loaded = load_mesh(spec)
-    mesh = with_normals(loaded, normals=normals, crease_angle=crease_angle)
+                    crease_angle: float = SceneObject.crease_angle,
+                    winding: str = SceneObject.winding) -> dict:
+    """The whole file as one mesh, and each of its parts as the object it is drawn as
+    (its own closedness and winding: docs/model.md#winding)."""
+    file = read_mesh_parts(spec)
+    loaded = file.mesh(file.every_part)
+    mesh = with_normals(loaded, normals=normals, crease_angle=crease_angle, winding=winding)
     layout = build_layout(mesh)
+    parts = [_part(part) for part in loaded.parts]
+    if len(parts) > 1:  # each part alone: how it is drawn as an object of its own
+        for number, part in enumerate(parts, start=1):
+            part.update(_part_winding(file, number, normals, crease_angle, winding))
+    elif parts:
+        parts[0].update(_winding(mesh))
     vertices, faces = len(mesh.positions), len(mesh.faces)
     positions = loaded.positions
     low, high = positions.min(axis=0), positions.max(axis=0)
@@ -66,9 +78,26 @@ def mesh_statistics(spec: str, normals: str = SceneObject.normals,
         "size": _floats(high - low),
         "center": _floats(mesh.center),
         "watertight": mesh.watertight,
-        "parts": [_part(part) for part in loaded.parts],
+        **_winding(mesh),
+        "colour_splits": mesh.colour_splits,
+        "parts": parts,
         "warnings": list(mesh.warnings),
     }
+
+
+def _winding(mesh) -> dict:
+    return {"closed": mesh.closed, "signed_volume": mesh.signed_volume,
+            "winding_reversed": mesh.winding_reversed}
+
+
+def _part_winding(file, number: int, normals: str, crease_angle: float, winding: str) -> dict:
+    try:
+        mesh = with_normals(file.mesh((number,)), normals=normals, crease_angle=crease_angle,
+                            winding=winding)
+    except ShadelabError as exc:  # a part that cannot be drawn is skipped (app/scene_parts.py)
+        return {"closed": None, "signed_volume": None, "winding_reversed": None,
+                "not_drawn": exc.detail}
+    return _winding(mesh)
 
 
 def _part(part) -> dict:
@@ -91,6 +120,12 @@ def _part_line(part: dict) -> str:
 
     name = part["name"] or "(unnamed)"
     text = f"{name}: {part['faces']} triangles"
+    if part.get("not_drawn"):
+        text += f", not drawn ({part['not_drawn']})"
+    elif part.get("winding_reversed"):
+        text += ", closed, wound inwards: drawn reversed"
+    elif part.get("closed") is not None:
+        text += ", closed" if part["closed"] else ", open"
     if part["vertex_colors"]:
         text += ", vertex colours"
     material = part["material"]
@@ -99,6 +134,15 @@ def _part_line(part: dict) -> str:
     return (text + f", material {material['name']!r} ({material['origin']}, "
             f"{material['lighting']}: ka {rgb(material['ka'])}, kd {rgb(material['kd'])}, "
             f"ks {rgb(material['ks'])}, shininess {material['shininess']:g})")
+
+
+def _winding_line(s: dict) -> str:
+    if s["winding_reversed"]:
+        return (f"closed, wound inwards (signed volume {s['signed_volume']:.3g}): drawn with "
+                "its winding reversed")
+    if s["closed"]:
+        return f"closed, wound outwards (signed volume {s['signed_volume']:.3g})"
+    return "open (not closed): lit on both sides in the fitted scene"
 
 
 def _floats(values: np.ndarray) -> list[float]:
@@ -133,7 +177,10 @@ def _format_object(s: dict) -> str:
         f"  bounding box        {vec(s['bounds_min'])} .. {vec(s['bounds_max'])}, "
         f"size {vec(s['size'])}",
         f"  watertight          {'yes' if s['watertight'] else 'no'}",
+        f"  winding             {_winding_line(s)}",
     ]
+    if s["colour_splits"]:
+        lines.append(f"  colour seams        {s['colour_splits']} vertices added (one per colour)")
     if len(s["parts"]) > 1 or any(p["material"] or p["vertex_colors"] for p in s["parts"]):
         lines.append(f"  parts               {len(s['parts'])}")
         lines += [f"    {_part_line(part)}" for part in s["parts"]]

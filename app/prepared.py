@@ -13,8 +13,10 @@ import numpy as np
 
 from app.errors import ShadelabError
 from app.layout import Layout, build_layout
-from app.meshes import MeshData, MeshWithNormals, load_mesh, with_normals
-from app.scene import Scene, SceneObject
+from app.meshes import MeshData, MeshWithNormals, with_normals
+from app.meshes.load import read_mesh_parts
+from app.meshes.mesh_file import MeshFile, builtin_file
+from app.scene import TWO_SIDED_AUTO, Scene, SceneObject
 from app.transforms import model_matrix
 
 
@@ -32,6 +34,18 @@ class PreparedObject:
         """A negative-determinant transform flips the winding, and with it front/back."""
         return bool(np.linalg.det(self.model[:3, :3]) < 0)
 
+    @property
+    def vertex_colors(self) -> bool:
+        """Whether this object's kd is its per-vertex colours (app/scene_parts.py decides)."""
+        return bool(self.spec.vertex_colors) and self.mesh.colors is not None
+
+    @property
+    def two_sided(self) -> bool:
+        """Back faces lit with -N: the scene says so, the object does, or it is "auto" and
+        not closed (an open surface shows its back; docs/model.md#two-sided-lighting)."""
+        sides = self.spec.two_sided
+        return sides is True or (sides == TWO_SIDED_AUTO and not self.mesh.closed)
+
 
 @dataclass
 class MeshCache:
@@ -41,21 +55,39 @@ class MeshCache:
     With a `limit`, each table keeps at most that many entries, least recently used out
     first, so a long-lived process rendering many meshes does not grow without bound."""
 
-    loaded: dict[str, MeshData] = field(default_factory=dict)
+    loaded: dict[str, MeshFile] = field(default_factory=dict)  # spec -> the file as read
+    meshes: dict[tuple, MeshData] = field(default_factory=dict)  # (spec, parts) -> validated
     laid_out: dict[tuple, tuple[MeshWithNormals, Layout]] = field(default_factory=dict)
     limit: int | None = None
 
-    def load(self, spec: str) -> MeshData:
+    def load(self, spec: str) -> MeshFile:
         if spec not in self.loaded:
-            self.loaded[spec] = load_mesh(spec)
+            self.loaded[spec] = read_mesh_parts(spec)
         return self._used(self.loaded, spec)
 
-    def mesh_and_layout(self, spec: str, normals: str, crease_angle: float
-                        ) -> tuple[MeshWithNormals, Layout]:
-        """The mesh with its normals and its layout, for one object's mesh settings."""
-        key = (spec, normals, float(crease_angle))
+    def put_arrays(self, spec: str, positions, faces) -> None:
+        """A mesh made in memory, drawn wherever a scene names `spec` (as a builtin is)."""
+        self.loaded[spec] = builtin_file(spec, positions, faces)
+        self._used(self.loaded, spec)
+
+    def part_mesh(self, spec: str, parts: tuple[int, ...] | None = None) -> MeshData:
+        """Parts `parts` (1-based; None: every part) of a file, merged and validated."""
+        key = (spec, None if parts is None else tuple(parts))
+        if key not in self.meshes:
+            file = self.load(spec)
+            self.meshes[key] = file.mesh(file.every_part if parts is None else tuple(parts))
+        return self._used(self.meshes, key)
+
+    def mesh_and_layout(self, spec: str, normals: str, crease_angle: float,
+                        parts: tuple[int, ...] | None = None,
+                        winding: str = SceneObject.winding) -> tuple[MeshWithNormals, Layout]:
+        """The mesh (parts `parts` of the file, None: all) with its normals and its layout,
+        for one object's mesh settings."""
+        key = (spec, None if parts is None else tuple(parts), normals, float(crease_angle),
+               winding)
         if key not in self.laid_out:
-            mesh = with_normals(self.load(spec), normals=normals, crease_angle=crease_angle)
+            mesh = with_normals(self.part_mesh(spec, parts), normals=normals,
+                                crease_angle=crease_angle, winding=winding)
             self.laid_out[key] = (mesh, build_layout(mesh))
         return self._used(self.laid_out, key)
 
@@ -90,13 +122,24 @@ def _enclosing_sphere(centers: np.ndarray, radii: np.ndarray) -> tuple[np.ndarra
     return center, radius
 
 
+def object_parts(spec: SceneObject) -> tuple[int, ...] | None:
+    """The part numbers a resolved object draws (None: every part of its mesh)."""
+    return spec.parts if isinstance(spec.parts, tuple) else None
+
+
 def prepare_scene(scene: Scene, cache: MeshCache | None = None) -> PreparedScene:
+    """The scene's objects resolved to what they draw (app/scene_parts.py: a file's parts,
+    their materials) and made render-ready."""
+    from app.scene_parts import resolve_parts
+
     cache = cache or MeshCache()
+    scene = resolve_parts(scene, cache)
     objects = []
     offset = 0
     for index, spec in enumerate(scene.objects):
         try:
-            mesh, layout = cache.mesh_and_layout(spec.mesh, spec.normals, spec.crease_angle)
+            mesh, layout = cache.mesh_and_layout(spec.mesh, spec.normals, spec.crease_angle,
+                                                 object_parts(spec), spec.winding)
         except ShadelabError as exc:  # name the scene file too, not only the mesh
             if scene.source is None or scene.source == spec.mesh:
                 raise

@@ -15,6 +15,12 @@ RGB = tuple[float, float, float]
 
 NORMAL_SOURCES = ("file", "angle", "area", "uniform")  # SceneObject.normals
 LIGHT_KINDS = ("point", "directional")  # Light.kind
+# Material.lighting: which terms of the equation a surface takes (docs/model.md#lighting-kinds)
+LIGHTING_KINDS = ("full", "ambient+diffuse", "unlit")
+MATERIAL_KEYS = ("ka", "kd", "ks", "shininess", "lighting")  # what a file's material can give
+WINDINGS = ("outward", "file")  # SceneObject.winding
+TWO_SIDED_AUTO = "auto"  # SceneObject.two_sided: lit two-sided unless closed
+ALL_PARTS, MERGED_PARTS = "all", "merged"  # SceneObject.parts, besides a tuple of part numbers
 
 
 @dataclass(frozen=True)
@@ -52,10 +58,21 @@ class Material:
     kd: RGB = (0.7, 0.7, 0.7)
     ks: RGB = (0.5, 0.5, 0.5)
     shininess: float = 32.0  # alpha
+    lighting: str = "full"  # one of LIGHTING_KINDS
 
 
 @dataclass(frozen=True)
 class SceneObject:
+    """One object of a scene: a mesh (a builtin, or parts of a file) placed, with its material.
+
+    A file's parts (app/scene_parts.py): `parts` is ALL_PARTS (each part becomes an object of
+    its own when the scene is prepared), MERGED_PARTS (the file as one mesh) or a tuple of
+    part numbers (1-based) and names, merged into this one object. Its material: the keys in
+    `material_from_file` are taken from the file's material of the part where it has one,
+    the others from `material`; `vertex_colors` None means "the file's, if kd comes from the
+    file". Preparing resolves all three (the resolved object has a tuple of part numbers, an
+    empty `material_from_file` and a bool `vertex_colors`)."""
+
     mesh: str  # absolute path or "builtin:…"
     translate: Vec3 = (0.0, 0.0, 0.0)
     rotate: Vec3 = (0.0, 0.0, 0.0)  # degrees about X, then Y, then Z (world axes)
@@ -63,6 +80,11 @@ class SceneObject:
     normals: str = "file"
     crease_angle: float = 30.0  # degrees; 180 = never split
     material: Material = field(default_factory=Material)
+    parts: str | tuple[int | str, ...] = ALL_PARTS
+    material_from_file: frozenset[str] = frozenset(MATERIAL_KEYS)
+    vertex_colors: bool | None = None  # the part's per-vertex colours as its kd (and ka tint)
+    two_sided: bool | str = False  # back faces lit with -N; TWO_SIDED_AUTO: unless closed
+    winding: str = "outward"  # outward: a closed mesh wound inwards is reversed; file: as read
 
 
 @dataclass(frozen=True)

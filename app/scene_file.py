@@ -19,15 +19,22 @@ from app.limits import (
     MAX_IMAGE_SIDE,
     MAX_INTENSITY,
     MAX_LIGHTS,
+    MAX_MESH_PARTS,
     MAX_ROTATE_DEGREES,
     MAX_SCENE_COORD,
     MAX_SHININESS,
     MIN_SCALE,
 )
 from app.scene import (
+    ALL_PARTS,
     LIGHT_KINDS,
+    LIGHTING_KINDS,
+    MATERIAL_KEYS,
+    MERGED_PARTS,
     NORMAL_SOURCES,
     RGB,
+    TWO_SIDED_AUTO,
+    WINDINGS,
     Camera,
     Light,
     Material,
@@ -221,8 +228,19 @@ def _read_lights(doc: dict, path: str | None) -> tuple[Light, ...]:
     return tuple(lights)
 
 
-def _read_material(table: Any, where: str, path: str | None) -> Material:
-    r = _Reader(table, where, path)
+FILE_MATERIAL = "file"  # [[object]] material = "file": every key from the file's material
+
+
+def _read_material(value: Any, where: str, path: str | None) -> tuple[Material, frozenset]:
+    """The object's material and the keys still taken from the file's material: a table's
+    keys override the file's, the ones it leaves out come from the file (where the part has a
+    material) or shadelab's defaults; the string "file" is an empty table."""
+    if value == FILE_MATERIAL:
+        value = {}
+    if isinstance(value, str):
+        raise ShadelabError(f"{where}: expected a table or \"{FILE_MATERIAL}\", got "
+                            f"{_describe(value)}", path)
+    r = _Reader(value, where, path)
     coef = dict(lo=0.0, hi=MAX_INTENSITY, allow_scalar=True)
     material = Material(
         ka=r.vector("ka", _default(Material, "ka"), **coef),
@@ -230,9 +248,35 @@ def _read_material(table: Any, where: str, path: str | None) -> Material:
         ks=r.vector("ks", _default(Material, "ks"), **coef),
         shininess=r.number("shininess", _default(Material, "shininess"), lo=0.0,
                            hi=MAX_SHININESS),
+        lighting=r.choice("lighting", _default(Material, "lighting"), LIGHTING_KINDS),
     )
     r.finish()
-    return material
+    return material, frozenset(key for key in MATERIAL_KEYS if key not in r.table)
+
+
+def _read_parts(r: _Reader) -> str | tuple[int | str, ...]:
+    """parts = "all" | "merged" | [names and 1-based numbers]."""
+    value = r.raw("parts", ALL_PARTS)
+    if value in (ALL_PARTS, MERGED_PARTS):
+        return value
+    if not isinstance(value, list) or not value:
+        r.fail(f"expected \"{ALL_PARTS}\", \"{MERGED_PARTS}\" or a non-empty list of part "
+               f"names and numbers, got {_describe(value)}", "parts")
+    for i, item in enumerate(value):
+        if isinstance(item, str):
+            if not item:
+                r.fail("a part name must not be empty", f"parts[{i}]")
+        else:
+            r.integer(item, f"parts[{i}]", 1, MAX_MESH_PARTS)
+    return tuple(value)
+
+
+def _read_two_sided(r: _Reader) -> bool | str:
+    value = r.raw("two_sided", _default(SceneObject, "two_sided"))
+    if not isinstance(value, bool) and value != TWO_SIDED_AUTO:
+        r.fail(f"expected true, false or \"{TWO_SIDED_AUTO}\", got {_describe(value)}",
+               "two_sided")
+    return value
 
 
 def resolve_mesh_spec(spec: str, base_dir: Path | None) -> str:
@@ -261,6 +305,8 @@ def _read_objects(doc: dict, path: str | None, base_dir: Path | None) -> tuple[S
         scale = r.vector("scale", _default(SceneObject, "scale"), allow_scalar=True)
         if any(abs(s) < MIN_SCALE for s in scale):
             r.fail("components must be non-zero (a zero scale has no normals)", "scale")
+        material, from_file = _read_material(r.raw("material", FILE_MATERIAL),
+                                             f"{where} material", path)
         obj = SceneObject(
             mesh=resolve_mesh_spec(mesh, base_dir),
             translate=r.vector("translate", _default(SceneObject, "translate")),
@@ -270,7 +316,11 @@ def _read_objects(doc: dict, path: str | None, base_dir: Path | None) -> tuple[S
             normals=r.choice("normals", _default(SceneObject, "normals"), NORMAL_SOURCES),
             crease_angle=r.number("crease_angle", _default(SceneObject, "crease_angle"),
                                   lo=0.0, hi=180.0),
-            material=_read_material(r.raw("material", {}), f"{where} material", path),
+            material=material,
+            material_from_file=from_file,
+            parts=_read_parts(r),
+            two_sided=_read_two_sided(r),
+            winding=r.choice("winding", _default(SceneObject, "winding"), WINDINGS),
         )
         r.finish()
         objects.append(obj)

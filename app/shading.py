@@ -87,10 +87,12 @@ class Specialisation:
     two_sided: bool = False
     specular_form: str = SPECULAR_FORMS[0]
     specular_model: str = SPECULAR_MODELS[0]
-    ambient: bool = True  # False when ka·ia is zero for the whole scene (or hidden)
+    ambient: bool = True  # False when ka·ia is zero for the object (or hidden)
     diffuse: bool = True
     specular: bool = True
     show_normals: bool = False  # the viewer's N key: normal as colour instead of lighting
+    unlit: bool = False  # the surface's colour kd itself, no lighting (lighting "unlit")
+    vertex_colors: bool = False  # kd per vertex (the in_color attribute), tinting ka
 
     def defines(self) -> dict[str, int]:
         return {
@@ -103,6 +105,8 @@ class Specialisation:
             "TERM_DIFFUSE": int(self.diffuse),
             "TERM_SPECULAR": int(self.specular),
             "SHOW_NORMALS": int(self.show_normals),
+            "UNLIT": int(self.unlit),
+            "VERTEX_COLORS": int(self.vertex_colors),
         }
 
 
@@ -117,10 +121,40 @@ def _any_positive(vectors) -> bool:
     return any(c > 0 for v in vectors for c in v)
 
 
+def specialise_object(scene, obj, term_view: str = "full",
+                      show_normals: bool = False) -> Specialisation:
+    """What one prepared object's programs need: the scene's lights (counts by kind),
+    specular form and model; its own two-sidedness, lighting kind, vertex colours, and which
+    terms can be non-zero for it (a term whose coefficient or light intensity is zero is
+    compiled out; docs/model.md#lighting-kinds)."""
+    show_a, show_d, show_s = TERM_VIEWS[term_view]
+    material, lights = obj.spec.material, scene.lights
+    lit = material.lighting != "unlit"
+    colors = obj.vertex_colors
+    ambient = lit and bool(show_a) and _any_positive([scene.ambient]) and _any_positive(
+        [material.ka])
+    diffuse = lit and bool(show_d) and _any_positive(light.diffuse for light in lights) and (
+        colors or _any_positive([material.kd]))
+    specular = (lit and bool(show_s) and material.lighting == "full"
+                and _any_positive(light.specular for light in lights)
+                and _any_positive([material.ks]))
+    unlit = material.lighting == "unlit" and term_view == "full" and not show_normals
+    return Specialisation(
+        point_lights=sum(light.kind == "point" for light in lights),
+        dir_lights=sum(light.kind == "directional" for light in lights),
+        two_sided=scene.render.two_sided or obj.two_sided,
+        specular_form=scene.render.specular,
+        specular_model=scene.render.specular_model,
+        ambient=ambient, diffuse=diffuse, specular=specular, show_normals=show_normals,
+        unlit=unlit,
+        vertex_colors=colors and (ambient or diffuse or unlit) and not show_normals,
+    )
+
+
 def specialise(scene, term_view: str = "full", show_normals: bool = False) -> Specialisation:
-    """What a scene needs: light counts by kind, two-sidedness, specular form and model, and
-    which terms can be non-zero anywhere (a term whose coefficient or light intensity is zero
-    for every object or light is compiled out)."""
+    """What a scene needs as a whole: light counts by kind, two-sidedness, specular form and
+    model, and which terms can be non-zero anywhere (each object's own programs:
+    specialise_object)."""
     show_a, show_d, show_s = TERM_VIEWS[term_view]
     materials = [obj.material for obj in scene.objects]
     lights = scene.lights

@@ -29,6 +29,11 @@ D = max_c Σ_m kd·i_md and S = max_c Σ_m ks·i_ms (the object's diffuse and sp
   proof (the highlight then lies at grazing light). For α < 1 the lobe has a cusp at R·V = 0 and
   sqrt(max(α, 1)) does not bound it there; the model's own cut-offs (L·N = 0, R·V = 0) are
   discontinuities that no tolerance covers, where GPU and reference may round apart.
+* Phong, an object with vertex colours: kd is itself an interpolated varying, erring by
+  <= ATTRIBUTE_ABS (colours are <= 1); it multiplies Σ_m i_md·(L·N) <= Σ_m i_md in the diffuse
+  term and ka·i_a in the ambient one: <= ATTRIBUTE_ABS·K with K = max_c Σ_m i_md + max_c ka·i_a.
+  (Flat reads its colour exactly through the face slot; Gouraud's interpolated result is the
+  term above.)
 """
 
 from __future__ import annotations
@@ -76,8 +81,8 @@ _INTERPOLATED = {"centroid": (False, False), "vertex": (True, False), "fragment"
 
 def colour_tolerance(reference_color: np.ndarray, mode: str, alpha: np.ndarray,
                      diffuse_scale: np.ndarray, specular_scale: np.ndarray,
-                     form: str) -> np.ndarray:
-    """(H, W) absolute tolerance on the largest channel error; per-pixel α, D and S."""
+                     colour_scale: np.ndarray, form: str) -> np.ndarray:
+    """(H, W) absolute tolerance on the largest channel error; per-pixel α, D, S and K."""
     magnitude = np.abs(np.asarray(reference_color, np.float64)).max(axis=-1)
     form_rel = STABLE_REL if form == "stable" else NAIVE_REL_PER_ALPHA * alpha
     tolerance = EVAL_ABS * (1 + magnitude) + form_rel * magnitude
@@ -87,7 +92,7 @@ def colour_tolerance(reference_color: np.ndarray, mode: str, alpha: np.ndarray,
     if inputs_interpolated:
         tolerance = tolerance + (PHONG_DIFFUSE_DIRECTION * diffuse_scale
                                  + PHONG_SPECULAR_ANGLE * np.sqrt(np.maximum(alpha, 1.0))
-                                 * specular_scale)
+                                 * specular_scale + ATTRIBUTE_ABS * colour_scale)
     return tolerance
 
 
@@ -98,22 +103,28 @@ def object_index(prepared, face: np.ndarray) -> np.ndarray:
     return np.where(face >= 0, index, -1)
 
 
-def material_images(prepared, face: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per pixel α, D = max_c Σ_m kd·i_md and S = max_c Σ_m ks·i_ms of its object (0: none)."""
+def material_images(prepared, face: np.ndarray):
+    """Per pixel α, D = max_c Σ_m kd·i_md, S = max_c Σ_m ks·i_ms and K (vertex colours; 0
+    without) of its object (0: none). With vertex colours kd is their largest value."""
     lights = prepared.scene.lights
     diffuse_light = np.array([light.diffuse for light in lights], np.float64).reshape(-1, 3)
     specular_light = np.array([light.specular for light in lights], np.float64).reshape(-1, 3)
     materials = [obj.spec.material for obj in prepared.objects]
-    kd = np.array([m.kd for m in materials], np.float64)
+    kd = np.array([obj.mesh.colors.max(axis=0) if obj.vertex_colors else m.kd
+                   for obj, m in zip(prepared.objects, materials, strict=True)], np.float64)
     ks = np.array([m.ks for m in materials], np.float64)
+    ambient_ka = np.array([m.ka for m in materials], np.float64) * np.asarray(
+        prepared.scene.ambient, np.float64)
+    colored = np.array([obj.vertex_colors for obj in prepared.objects], np.float64)
     per_object = np.stack([
         np.array([m.shininess for m in materials], np.float64),
         (kd * diffuse_light.sum(axis=0)).max(axis=1),
         (ks * specular_light.sum(axis=0)).max(axis=1),
-    ], axis=1)  # (objects, 3)
-    per_object = np.vstack([per_object, np.zeros(3)])  # row -1: no object
+        colored * (diffuse_light.sum(axis=0).max(initial=0.0) + ambient_ka.max(axis=1)),
+    ], axis=1)  # (objects, 4)
+    per_object = np.vstack([per_object, np.zeros(4)])  # row -1: no object
     images = per_object[object_index(prepared, face)]
-    return images[..., 0], images[..., 1], images[..., 2]
+    return images[..., 0], images[..., 1], images[..., 2], images[..., 3]
 
 
 def rounding_explains(reference_color: np.ndarray, tolerance: np.ndarray) -> np.ndarray:

@@ -16,7 +16,7 @@ from app.camera_checks import check_camera
 from app.errors import ShadelabError
 from app.prepared import PreparedScene
 from app.scene import Camera
-from app.shading import Specialisation, specialise
+from app.shading import Specialisation, specialise, specialise_object
 from app.transforms import fit_near_far, look_at, normal_matrix, perspective
 
 F32 = np.float32
@@ -28,13 +28,14 @@ class ObjectUniforms:
     values: dict[str, np.ndarray]  # GLSL name -> float32 / int32 value
     model_view: np.ndarray  # (4, 4) float64
     mirrored: bool  # negative determinant: front faces are clockwise in window space
+    specialisation: Specialisation  # what this object's programs are compiled with
 
 
 @dataclass(frozen=True)
 class FrameUniforms:
     values: dict[str, np.ndarray]  # per-frame GLSL uniforms
     objects: tuple[ObjectUniforms, ...]
-    specialisation: Specialisation
+    specialisation: Specialisation  # the scene's as a whole; each object has its own
     size: tuple[int, int]
     camera: Camera
     view: np.ndarray  # (4, 4) float64
@@ -133,6 +134,7 @@ def frame_uniforms(prepared: PreparedScene, camera: Camera | None = None,
             },
             model_view=model_view,
             mirrored=obj.mirrored,
+            specialisation=specialise_object(scene, obj, term_view, show_normals),
         ))
     return FrameUniforms(
         values=values, objects=tuple(objects),

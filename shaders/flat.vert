@@ -14,8 +14,13 @@ void main() {
     vec3 centroid_view = (u_model_view * vec4(in_face_centroid, 1.0)).xyz;
     // Non-provoking vertices have a zero face slot; their result is never used.
     vec3 face_normal_view = normalize_or(u_normal_matrix * in_face_normal, vec3(0.0, 0.0, 1.0));
-    v_color = shaded_output(centroid_view, face_normal_view);
+#if VERTEX_COLORS
+    vec3 kd = in_face_color;       // the colour at the centroid, as the position is
+#else
+    vec3 kd = u_kd;
+#endif
+    v_color = shaded_output(centroid_view, face_normal_view, kd);
 #if TWO_SIDED
-    v_color_back = shaded_output(centroid_view, -face_normal_view);
+    v_color_back = shaded_output(centroid_view, -face_normal_view, kd);
 #endif
 }

@@ -7,8 +7,13 @@
 // All vectors are view space (eye at the origin). Specialised by #defines injected after
 // #version: NUM_POINT_LIGHTS, NUM_DIR_LIGHTS, SPECULAR_MODEL (the specular term's model:
 // specular_term below), SPECULAR_FORM (1 stable, 2 naive), TERM_AMBIENT, TERM_DIFFUSE,
-// TERM_SPECULAR (terms zero for the whole scene compile out), SHOW_NORMALS, GENERAL
-// (run-time light counts: the benchmark baseline). The values are app/shading.py's.
+// TERM_SPECULAR (terms zero for the object compile out), SHOW_NORMALS, UNLIT (the colour
+// itself, no lighting), VERTEX_COLORS (kd per vertex), GENERAL (run-time light counts: the
+// benchmark baseline). The values are app/shading.py's.
+//
+// kd is an argument: the material's u_kd, or with VERTEX_COLORS the part's colour at the
+// point (the stage passes in_color, in_face_color or the interpolated v_kd), which then
+// tints ka too: the ambient term is u_ka·kd·i_a (docs/model.md#vertex-colours).
 
 #include "common.glsl"
 
@@ -83,12 +88,12 @@ float specular_term(vec3 N, vec3 L, vec3 V) {
 
 // One light's diffuse + specular at a point with unit normal N, unit light vector L and unit
 // view vector V (view_defined false when the eye is on the surface: no specular then).
-vec3 light_term(vec3 N, vec3 L, vec3 V, bool view_defined, vec3 i_d, vec3 i_s) {
+vec3 light_term(vec3 N, vec3 L, vec3 V, bool view_defined, vec3 i_d, vec3 i_s, vec3 kd) {
     float ln = dot(L, N);
     if (!(ln > 0.0)) return vec3(0.0);              // also excludes NaN
     vec3 result = vec3(0.0);
 #if TERM_DIFFUSE
-    result += u_kd * i_d * ln;
+    result += kd * i_d * ln;
 #endif
 #if TERM_SPECULAR
     if (view_defined) result += u_ks * i_s * specular_term(N, L, V);
@@ -96,11 +101,20 @@ vec3 light_term(vec3 N, vec3 L, vec3 V, bool view_defined, vec3 i_d, vec3 i_s) {
     return result;
 }
 
-// The equation at view-space point P with unit normal N.
-vec3 shade(vec3 P, vec3 N) {
+// The ambient coefficient where the diffuse one is kd: u_ka, tinted by a vertex colour.
+vec3 ambient_coefficient(vec3 kd) {
+#if VERTEX_COLORS
+    return u_ka * kd;
+#else
+    return u_ka;
+#endif
+}
+
+// The equation at view-space point P with unit normal N and diffuse coefficient kd.
+vec3 shade(vec3 P, vec3 N, vec3 kd) {
     vec3 I = vec3(0.0);
 #if TERM_AMBIENT
-    I += u_ka * u_ambient;
+    I += ambient_coefficient(kd) * u_ambient;
 #endif
 #if TERM_DIFFUSE || TERM_SPECULAR
     float p2 = dot(P, P);
@@ -119,7 +133,8 @@ vec3 shade(vec3 P, vec3 N) {
                                                         u_point_position_view[m]));
         if (t2 > UNDEFINED_LENGTH2 && t2 > at2) {
             vec3 L = to_light * inversesqrt(t2);
-            I += light_term(N, L, V, view_defined, u_point_diffuse[m], u_point_specular[m]);
+            I += light_term(N, L, V, view_defined, u_point_diffuse[m], u_point_specular[m],
+                            kd);
         }
     }
 #endif
@@ -129,18 +144,21 @@ vec3 shade(vec3 P, vec3 N) {
         if (m >= u_dir_count) break;
 #endif
         I += light_term(N, u_dir_direction_view[m], V, view_defined, u_dir_diffuse[m],
-                        u_dir_specular[m]);
+                        u_dir_specular[m], kd);
     }
 #endif
 #endif
     return I;
 }
 
-// Colour output: the lit intensity, or the normal as colour (viewer's N key).
-vec3 shaded_output(vec3 P, vec3 N) {
+// Colour output: the lit intensity; the normal as colour (viewer's N key); for an unlit
+// surface its colour kd, whatever the lights and the ambient light (docs/model.md#unlit).
+vec3 shaded_output(vec3 P, vec3 N, vec3 kd) {
 #if SHOW_NORMALS
     return 0.5 * N + 0.5;
+#elif UNLIT
+    return kd;
 #else
-    return shade(P, N);
+    return shade(P, N, kd);
 #endif
 }

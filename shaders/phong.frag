@@ -5,6 +5,9 @@
 in vec3 v_position_view;
 in vec3 v_normal_view;
 flat in vec3 v_face_normal_view;
+#if VERTEX_COLORS
+in vec3 v_kd;
+#endif
 
 void main() {
     // Renormalise; where vertex normals cancel (the interpolated normal is zero) use the face
@@ -14,5 +17,10 @@ void main() {
 #if TWO_SIDED
     if (!gl_FrontFacing) normal = -normal;
 #endif
-    write_outputs(shaded_output(v_position_view, normal));
+#if VERTEX_COLORS
+    vec3 kd = v_kd;
+#else
+    vec3 kd = u_kd;
+#endif
+    write_outputs(shaded_output(v_position_view, normal, kd));
 }

@@ -14,7 +14,6 @@ import numpy as np
 
 from app.bench.truth import TruthImage
 from app.loading import load
-from app.meshes import mesh_from_arrays
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.uniforms import frame_uniforms
 
@@ -51,11 +50,10 @@ def loop_subdivided(positions, faces, levels: int):
 def mesh_case(path: Path, levels: int, cache: MeshCache) -> MeshCase:
     scene = load(path, cache)  # the scene fitted around the mesh, as `shadelab render` has it
     spec = scene.objects[0].mesh
-    source = cache.load(spec)
+    source = cache.part_mesh(spec)
     fine_spec = f"{spec}#loop{levels}"
     if fine_spec not in cache.loaded:
-        vertices, faces = loop_subdivided(source.positions, source.faces, levels)
-        cache.loaded[fine_spec] = mesh_from_arrays(vertices, faces, None, name=fine_spec)
+        cache.put_arrays(fine_spec, *loop_subdivided(source.positions, source.faces, levels))
     fine_scene = replace(scene, objects=tuple(replace(obj, mesh=fine_spec)
                                               for obj in scene.objects))
     return MeshCase(path.name, prepare_scene(scene, cache), prepare_scene(fine_scene, cache),

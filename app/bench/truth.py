@@ -202,7 +202,8 @@ def pixel_rays_view(uniforms: FrameUniforms) -> np.ndarray:
 
 
 def _terms_only_specular(spec):
-    return replace(spec, ambient=False, diffuse=False, specular=True, show_normals=False)
+    return replace(spec, ambient=False, diffuse=False, specular=True, show_normals=False,
+                   unlit=False)
 
 
 def cast(prepared: PreparedScene, uniforms: FrameUniforms) -> TruthImage:
@@ -216,7 +217,6 @@ def cast(prepared: PreparedScene, uniforms: FrameUniforms) -> TruthImage:
     specular = np.zeros(count)
     position = np.full((count, 3), np.nan)
     normal = np.full((count, 3), np.nan)
-    spec_only = _terms_only_specular(uniforms.specialisation)
     for obj, obj_uniforms in zip(prepared.objects, uniforms.objects, strict=True):
         surface = surface_for(obj)
         # view from file coordinates: model_view is view from recentred model coordinates
@@ -236,9 +236,10 @@ def cast(prepared: PreparedScene, uniforms: FrameUniforms) -> TruthImage:
         hit_view = hit_file @ view_from_file[:3, :3].T + view_from_file[:3, 3]
         normal_v = normal_file @ np.linalg.inv(view_from_file[:3, :3])  # inverse-transpose
         normal_v /= np.linalg.norm(normal_v, axis=1, keepdims=True)
-        lighting = Lighting(uniforms.values, obj_uniforms.values, uniforms.specialisation)
+        spec = obj_uniforms.specialisation
+        lighting = Lighting(uniforms.values, obj_uniforms.values, spec)
         color[nearer] = lighting.shaded_output(hit_view, normal_v)
-        highlight = Lighting(uniforms.values, obj_uniforms.values, spec_only)
+        highlight = Lighting(uniforms.values, obj_uniforms.values, _terms_only_specular(spec))
         specular[nearer] = highlight.shade(hit_view, normal_v).max(axis=1)
         position[nearer], normal[nearer] = hit_view, normal_v
     shape = (height, width)

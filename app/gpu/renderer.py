@@ -14,10 +14,10 @@ import moderngl
 import numpy as np
 
 from app.gpu.shaders import ProgramCache
-from app.layout import ATTRIBUTES, PROVOKING, VERTEX_FORMAT, Layout
+from app.layout import PROVOKING, Layout
 from app.limits import MAX_LIGHTS
 from app.prepared import PreparedScene
-from app.shading import MODES, for_mode
+from app.shading import MODES, Specialisation, for_mode
 from app.uniforms import FrameUniforms
 
 WIRE_COLOR = (1.0, 0.72, 0.2)  # amber: readable over dark and lit surfaces alike
@@ -120,20 +120,20 @@ class Renderer:
         vao = self._vaos.get(key)
         if vao is None:
             buffers = self._buffers[layout_key]
-            names = [name for name, _ in ATTRIBUTES]
+            attributes = self._layouts[layout_key].attributes
             # Attributes a program does not use are skipped ('3x4' = 12 padding bytes).
-            fmt = " ".join(part if name in program else f"{part[0]}x4"
-                           for part, name in zip(VERTEX_FORMAT.split(), names, strict=True))
-            used = [name for name in names if name in program]
+            fmt = " ".join(f"{n}f" if name in program else f"{n}x4" for name, n, _ in attributes)
+            used = [name for name, _, _ in attributes if name in program]
             vao = self.ctx.vertex_array(program, [(buffers.vbo, fmt, *used)], buffers.ibo,
                                         index_element_size=4)
             self._vaos[key] = vao
         return vao
 
     # ---------------------------------------------------------------- drawing
-    def program_for(self, mode: str, uniforms: FrameUniforms, general: bool = False,
+    def program_for(self, mode: str, specialisation: Specialisation, general: bool = False,
                     face_ids: bool = False):
-        spec = for_mode(uniforms.specialisation, mode)
+        """The program of `mode` for an object's specialisation (ObjectUniforms's)."""
+        spec = for_mode(specialisation, mode)
         defines = {**spec.defines(), "FACE_IDS": int(face_ids)}
         if general:  # the benchmark baseline: maximum-size arrays, counts at run time
             defines.update(GENERAL=1, NUM_POINT_LIGHTS=MAX_LIGHTS, NUM_DIR_LIGHTS=MAX_LIGHTS)
@@ -161,9 +161,14 @@ class Renderer:
             ctx.enable(moderngl.CULL_FACE)
         ctx.depth_func = "<"  # moderngl records '<=' but never tells GL: set it ourselves
         ctx.provoking_vertex = PROVOKING_CONVENTION  # write-only in moderngl: always set
-        program = self.program_for(mode, uniforms, general, writes_face_ids(fbo))
-        self._write(program, uniforms.values)
+        face_ids, with_frame_values = writes_face_ids(fbo), set()
         for obj, obj_uniforms in zip(self.prepared.objects, uniforms.objects, strict=True):
+            # each object its own program (its terms, lighting kind, colours); the frame's
+            # values written once per program and draw
+            program = self.program_for(mode, obj_uniforms.specialisation, general, face_ids)
+            if program.glo not in with_frame_values:
+                self._write(program, uniforms.values)
+                with_frame_values.add(program.glo)
             self._write(program, obj_uniforms.values)
             self._check_written(program, uniforms.values, obj_uniforms.values)
             ctx.front_face = "cw" if obj_uniforms.mirrored else "ccw"

@@ -5,10 +5,10 @@ from app.layout.build import (
     ATTRIBUTES,
     PROVOKING,
     PROVOKING_CORNER,
-    VERTEX_FORMAT,
     Layout,
     build_layout,
+    vertex_format,
 )
 
-__all__ = ["ATTRIBUTES", "PROVOKING", "PROVOKING_CORNER", "VERTEX_FORMAT", "Layout",
-           "build_layout"]
+__all__ = ["ATTRIBUTES", "PROVOKING", "PROVOKING_CORNER", "Layout", "build_layout",
+           "vertex_format"]

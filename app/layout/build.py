@@ -21,14 +21,22 @@ from app.meshes import MeshWithNormals
 PROVOKING = "last"
 PROVOKING_CORNER = 2
 
-# Interleaved vertex format: name, components (float32 each).
+# The vertex format, the one place it is defined: GLSL name, float32 components, and whether
+# every layout has it (False: only layouts of meshes with per-vertex colours, read by the
+# programs compiled with VERTEX_COLORS). A layout's field is the name without "in_".
 ATTRIBUTES = (
-    ("in_position", 3),
-    ("in_normal", 3),
-    ("in_face_normal", 3),
-    ("in_face_centroid", 3),
+    ("in_position", 3, True),
+    ("in_normal", 3, True),
+    ("in_face_normal", 3, True),
+    ("in_face_centroid", 3, True),
+    ("in_color", 3, False),  # per-vertex kd
+    ("in_face_color", 3, False),  # face slot: the colour at the centroid (flat)
 )
-VERTEX_FORMAT = " ".join(f"{n}f" for _, n in ATTRIBUTES)  # moderngl buffer format
+
+
+def vertex_format(attributes) -> str:
+    """moderngl's buffer format for interleaved float32 attributes ("3f 3f ...")."""
+    return " ".join(f"{n}f" for _, n, _ in attributes)
 
 
 @dataclass(frozen=True)
@@ -39,6 +47,8 @@ class Layout:
     face_centroid: np.ndarray  # (N, 3) float32, face slot
     indices: np.ndarray  # (F, 3) uint32, rows rotated so row[PROVOKING_CORNER] is provoking
     source_vertex: np.ndarray  # (N,) int64, the prepared-mesh vertex each one copies
+    color: np.ndarray | None = None  # (N, 3) float32 per-vertex kd, or None (no colours)
+    face_color: np.ndarray | None = None  # (N, 3) float32 face slot: the centroid's colour
 
     @property
     def vertex_count(self) -> int:
@@ -48,11 +58,19 @@ class Layout:
     def face_count(self) -> int:
         return len(self.indices)
 
+    @property
+    def attributes(self) -> tuple:
+        """The ATTRIBUTES this layout holds, in order."""
+        return tuple(a for a in ATTRIBUTES if a[2] or getattr(self, _field(a)) is not None)
+
     def interleaved(self) -> np.ndarray:
-        """(N, 12) float32 in ATTRIBUTES order, ready for one VBO."""
+        """(N, components) float32 in `attributes` order, ready for one VBO."""
         return np.ascontiguousarray(
-            np.hstack([self.position, self.normal, self.face_normal, self.face_centroid]),
-            dtype=np.float32)
+            np.hstack([getattr(self, _field(a)) for a in self.attributes]), dtype=np.float32)
+
+
+def _field(attribute) -> str:
+    return attribute[0].removeprefix("in_")
 
 
 FRAME_BLOCK = 32768  # faces per block of face-slot work: its temporaries stay in cache
@@ -96,6 +114,15 @@ def _face_slots(positions, faces, provoking_vertex, vertex_total):
             normal_by_axis[axis][rows] = normal[axis]
             centroid_by_axis[axis][rows] = centroid[axis]
     return np.ascontiguousarray(normal_by_axis.T), np.ascontiguousarray(centroid_by_axis.T)
+
+
+def _face_colour_slot(colors, faces, provoking_vertex, vertex_total):
+    """(N, 3) float32: each face's colour at its centroid, (c0 + c1 + c2) / 3 in float64, at
+    its provoking vertex (zero elsewhere, like the other face slots)."""
+    slot = np.zeros((vertex_total, 3), dtype=np.float32)
+    corner = [colors[faces[:, k]] for k in range(3)]
+    slot[provoking_vertex] = (corner[0] + corner[1] + corner[2]) / 3.0
+    return slot
 
 
 def _rotate(faces: np.ndarray, provoking: np.ndarray) -> np.ndarray:
@@ -147,6 +174,7 @@ def build_layout(mesh: MeshWithNormals) -> Layout:
         mesh.positions, faces, indices[:, PROVOKING_CORNER], len(source_vertex))
     # Rounding commutes with copying rows, so round the (smaller) source arrays first;
     # np.take copies rows several times faster than fancy indexing does.
+    colors = getattr(mesh, "colors", None)
     return Layout(
         position=np.take(mesh.positions.astype(np.float32), source_vertex, axis=0),
         normal=np.take(mesh.normals.astype(np.float32), source_vertex, axis=0),
@@ -154,4 +182,8 @@ def build_layout(mesh: MeshWithNormals) -> Layout:
         face_centroid=face_centroid,
         indices=indices.astype(np.uint32),
         source_vertex=source_vertex.astype(np.int64, copy=False),
+        color=None if colors is None else np.take(colors.astype(np.float32), source_vertex,
+                                                  axis=0),
+        face_color=None if colors is None else _face_colour_slot(
+            colors, faces, indices[:, PROVOKING_CORNER], len(source_vertex)),
     )

@@ -1,26 +1,28 @@
 """load_mesh: a mesh file (shadelab's own readers for OBJ, OFF, PLY, STL and glTF; every
-other format trimesh reads) or a builtin, as validated MeshData. Nothing here imports GL."""
+other format trimesh reads) or a builtin, as validated MeshData; read_mesh_parts: the same,
+read once and kept as parts (app/meshes/mesh_file.py). Nothing here imports GL."""
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 from app.errors import ShadelabError
-from app.meshes.mesh_data import MeshData, validated
+from app.meshes.mesh_data import MeshData
+from app.meshes.mesh_file import MeshFile, builtin_file
 
 
-def load_mesh(spec: str) -> MeshData:
-    """Load a mesh file (any format trimesh reads) or a builtin ("builtin:torus?major=1")."""
+def read_mesh_parts(spec: str) -> MeshFile:
+    """A mesh file or a builtin ("builtin:torus?major=1"), read but not yet validated."""
     from app.meshes import builtins as mesh_builtins
 
     if not isinstance(spec, str) or not spec.strip():
         raise ShadelabError(f"a mesh must be a file path or builtin:NAME, got {spec!r}")
     if mesh_builtins.is_builtin(spec):
-        positions, faces = mesh_builtins.builtin_arrays(spec)
-        return validated(positions, faces, None, spec, ())
+        return builtin_file(spec, *mesh_builtins.builtin_arrays(spec))
     from app.meshes import files as mesh_files
-    from app.meshes.parts import part_summaries
 
-    raw = mesh_files.read_mesh_file(spec)
-    mesh = validated(raw.positions, raw.faces, raw.normals, spec, raw.warnings)
-    return replace(mesh, parts=part_summaries(raw))
+    return MeshFile(spec, mesh_files.read_mesh_file(spec))
+
+
+def load_mesh(spec: str) -> MeshData:
+    """Load a mesh file (any format trimesh reads) or a builtin, every part merged."""
+    file = read_mesh_parts(spec)
+    return file.mesh(file.every_part)

@@ -29,19 +29,24 @@ class MeshData:
     dropped_faces: int  # zero-area triangles removed
     warnings: tuple[str, ...] = ()
     parts: tuple = ()  # app.meshes.parts.PartSummary of each part of a file (none: builtins)
+    colors: np.ndarray | None = None  # (V, 3) float64 in [0, 1]: per-vertex kd, or None
+    material: object | None = None  # app.meshes.parts.FileMaterial of these faces, or None
 
 
-def mesh_from_arrays(positions, faces, normals=None, name: str = "arrays") -> MeshData:
+def mesh_from_arrays(positions, faces, normals=None, name: str = "arrays",
+                     colors=None) -> MeshData:
     """Validate raw arrays (the path every loader ends in); raises ShadelabError."""
-    return validated(positions, faces, normals, name, ())
+    return validated(positions, faces, normals, name, (), colors)
 
 
-def validated(positions, faces, normals, name: str, warnings) -> MeshData:
+def validated(positions, faces, normals, name: str, warnings, colors=None,
+              material=None) -> MeshData:
     """MeshData from raw arrays and the loader's warnings, or a ShadelabError naming `name`."""
     warnings = list(warnings)
     positions = _positions(positions, name)
     faces = _faces(faces, len(positions), name)
     normals = _file_normals(normals, positions.shape, warnings)
+    colors = _colors(colors, positions.shape, warnings)
     file_vertices, file_faces = len(positions), len(faces)
     solid = _nonzero_area(positions, faces)
     dropped = int((~solid).sum())
@@ -57,8 +62,9 @@ def validated(positions, faces, normals, name: str, warnings) -> MeshData:
         new_index = np.cumsum(used) - 1
         faces, positions = np.take(new_index, faces), positions[used]
         normals = None if normals is None else normals[used]
+        colors = None if colors is None else colors[used]
     return MeshData(positions, faces, normals, name, file_vertices, file_faces, dropped,
-                    tuple(warnings))
+                    tuple(warnings), colors=colors, material=material)
 
 
 def _numeric(values, what: str, name: str) -> np.ndarray:
@@ -114,6 +120,25 @@ def _file_normals(values, shape, warnings: list[str]) -> np.ndarray | None:
                         f"(expected one per vertex, {shape})")
         return None
     return normals.astype(np.float64)
+
+
+def _colors(values, shape, warnings: list[str]) -> np.ndarray | None:
+    """Per-vertex colours in [0, 1], one per vertex (the readers bring them to that range);
+    anything else is not used, with a warning."""
+    if values is None:
+        return None
+    colors = np.asarray(values)
+    if colors.shape != shape or colors.dtype.kind not in "iuf":
+        warnings.append(f"ignored vertex colours of shape {colors.shape} "
+                        f"(expected one per vertex, {shape})")
+        return None
+    colors = colors.astype(np.float64)
+    with np.errstate(invalid="ignore"):
+        usable = bool(np.isfinite(colors).all() and (colors >= 0).all() and (colors <= 1).all())
+    if not usable:
+        warnings.append("ignored vertex colours that are not all finite and within 0..1")
+        return None
+    return colors
 
 
 def _nonzero_area(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -88,14 +88,15 @@ def _sorted_with_order(key: np.ndarray, key_limit: int) -> tuple[np.ndarray, np.
     return order, key[order]
 
 
-def crease_groups(faces, face_normals, crease_angle, vertex_count):
+def crease_groups(faces, face_normals, crease_angle, vertex_count, pairs=None):
     """(group id per corner, group count, watertight, welded vertex of each group).
 
     Group v < vertex_count is (the first fan of) welded vertex v; fans split off by creases
     follow as groups vertex_count, vertex_count + 1, ... With crease_angle 180 (never split)
-    the groups are exactly the welded vertices.
+    the groups are exactly the welded vertices. `pairs`: edge_pairs(faces, vertex_count),
+    where the caller has it already.
     """
-    first, second, watertight = edge_pairs(faces, vertex_count)
+    first, second, watertight = pairs or edge_pairs(faces, vertex_count)
     corner_vertex = faces.ravel()
     unsplit = corner_vertex, vertex_count, watertight, np.arange(vertex_count)
     if crease_angle >= 180.0:

@@ -1,5 +1,5 @@
-"""with_normals: a loaded mesh welded, with vertex normals adopted or computed, creases
-split and recentred: what the layout consumes (app/layout/build.py)."""
+"""with_normals: a loaded mesh welded, oriented, with vertex normals adopted or computed,
+creases split and recentred: what the layout consumes (app/layout/build.py)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,13 @@ import numpy as np
 from app.errors import ShadelabError
 from app.meshes.mesh_data import MeshData
 from app.meshes.normals import corner_weights, face_geometry, group_normals, unit_rows
-from app.meshes.topology import crease_groups, edge_pairs, weld_rows
-from app.scene import NORMAL_SOURCES, SceneObject
+from app.meshes.orientation import (
+    normals_follow_winding,
+    orientation,
+    reversed_winding,
+)
+from app.meshes.topology import crease_groups, weld_rows
+from app.scene import NORMAL_SOURCES, WINDINGS, SceneObject
 
 
 @dataclass(frozen=True)
@@ -29,16 +34,29 @@ class MeshWithNormals:
     watertight: bool  # every edge (of the position-welded mesh) shared by exactly two faces
     source: MeshData
     warnings: tuple[str, ...] = ()  # the source's warnings and any found while preparing
+    colors: np.ndarray | None = None  # (V, 3) float64 per-vertex kd, or None
+    closed: bool = False  # watertight and consistently wound (app/meshes/orientation.py)
+    signed_volume: float = 0.0  # as read (negative: wound inwards); 0 unless closed
+    winding_reversed: bool = False  # closed and wound inwards, drawn reversed
+    colour_splits: int = 0  # vertices added where one vertex had corners of several colours
 
 
 def with_normals(mesh: MeshData, normals: str = SceneObject.normals,
-                 crease_angle: float = SceneObject.crease_angle) -> MeshWithNormals:
-    """Weld by position, compute or adopt normals, split creases, recentre.
+                 crease_angle: float = SceneObject.crease_angle,
+                 winding: str = SceneObject.winding) -> MeshWithNormals:
+    """Weld by position, orient, compute or adopt normals, split creases, recentre.
 
     normals="file" adopts the file's normals where they are valid; those vertices are not
     crease-split (the file's own hard edges survive through the weld by position and normal).
     Zero or non-finite file normals, and every other choice, are computed and crease-split.
+    winding="outward" reverses a closed mesh wound inwards (its file normals too, where they
+    followed the inward winding); "file" keeps the winding as read. A vertex whose corners
+    have different colours is split, one vertex per colour (colour seams are not shading
+    seams: the normals are computed before the split).
     """
+    if winding not in WINDINGS:
+        raise ShadelabError(f"winding must be one of {', '.join(WINDINGS)}, got {winding!r}",
+                            mesh.name)
     if normals not in NORMAL_SOURCES:
         raise ShadelabError(f"normals must be one of {', '.join(NORMAL_SOURCES)}, "
                             f"got {normals!r}", mesh.name)
@@ -49,10 +67,11 @@ def with_normals(mesh: MeshData, normals: str = SceneObject.normals,
     if not 0.0 <= crease <= 180.0:
         raise ShadelabError(f"crease_angle must be 0..180 degrees, got {crease_angle!r}",
                             mesh.name)
-    return _with_normals(mesh, normals, crease)
+    return _with_normals(mesh, normals, crease, winding)
 
 
-def _with_normals(mesh: MeshData, normals: str, crease_angle: float) -> MeshWithNormals:
+def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
+                  winding: str) -> MeshWithNormals:
     warnings = list(mesh.warnings)
     welded_id, welded_first = weld_rows(mesh.positions)
     if len(welded_first) == len(mesh.positions):  # nothing to weld (numbered in order)
@@ -60,7 +79,9 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float) -> MeshWith
     else:
         welded_positions = np.take(mesh.positions, welded_first, axis=0)
         welded_faces = np.take(welded_id, mesh.faces)
-    face_normals, double_area, angles = face_geometry(welded_positions, welded_faces)
+    oriented = orientation(welded_positions, welded_faces)
+    pairs = (*oriented.pairs, oriented.watertight)
+    mesh_faces = mesh.faces
 
     file_unit = file_valid = None
     if normals == "file" and mesh.normals is not None:
@@ -69,18 +90,29 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float) -> MeshWith
         if invalid:
             warnings.append(f"{invalid} of {len(file_valid)} file normals are zero-length or "
                             "not finite: recomputed (angle-weighted)")
+    reverse = winding == "outward" and oriented.closed and oriented.signed_volume < 0
+    if reverse:
+        warnings.append(f"closed and wound inwards (signed volume {oriented.signed_volume:.3g}):"
+                        " drawn with its winding reversed")
+        if file_unit is not None and normals_follow_winding(mesh.positions, mesh_faces,
+                                                            file_unit, file_valid):
+            file_unit = -file_unit  # they pointed inwards with the faces: outwards now
+        mesh_faces = reversed_winding(mesh_faces)
+        welded_faces = reversed_winding(welded_faces)
+        pairs = None  # the directed edges changed: crease grouping finds them again
+    face_normals, double_area, angles = face_geometry(welded_positions, welded_faces)
     weighting = "angle" if normals == "file" else normals
 
     if file_valid is not None and file_valid.all():  # adopt the file's normals everywhere
-        watertight = edge_pairs(welded_faces, len(welded_first))[2]
+        watertight = oriented.watertight
         vertex_id, vertex_first = weld_rows(np.hstack([mesh.positions, file_unit]))
         positions = mesh.positions[vertex_first]
         vertex_normals = file_unit[vertex_first]
-        faces = vertex_id[mesh.faces]
+        faces = vertex_id[mesh_faces]
         source, splits = "file", 0
     else:
         group, group_count, watertight, group_vertex = crease_groups(
-            welded_faces, face_normals, crease_angle, len(welded_first))
+            welded_faces, face_normals, crease_angle, len(welded_first), pairs)
         weights = corner_weights(weighting, double_area, angles)
         group_normal, cancelled = group_normals(group, group_count, face_normals, weights)
         if cancelled:
@@ -92,19 +124,60 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float) -> MeshWith
             source, splits = weighting, group_count - len(welded_first)
         else:  # some file normals valid: those corners keep them, the rest are computed
             positions, vertex_normals, faces, splits = _mixed(
-                mesh, file_unit, file_valid, welded_positions, group, group_vertex, group_normal)
+                mesh, mesh_faces, file_unit, file_valid, group, group_vertex, group_normal)
             source = "file"
 
+    colors, colour_splits = None, 0
+    if mesh.colors is not None:
+        positions, vertex_normals, faces, colors, colour_splits = _split_by_colour(
+            positions, vertex_normals, faces, mesh.colors, mesh_faces)
     low, high = positions.min(axis=0), positions.max(axis=0)
     center = (low + high) / 2
     return MeshWithNormals(positions - center, vertex_normals, faces, center, source,
-                        len(welded_first), int(splits), bool(watertight), mesh, tuple(warnings))
+                           len(welded_first), int(splits), bool(watertight), mesh,
+                           tuple(warnings), colors=colors, closed=oriented.closed,
+                           signed_volume=oriented.signed_volume,
+                           winding_reversed=reverse, colour_splits=colour_splits)
 
 
-def _mixed(mesh, file_unit, file_valid, welded_positions, group, group_vertex, group_normal):
+def _split_by_colour(positions, normals, faces, mesh_colors, mesh_faces):
+    """Each output vertex split by the colours of its corners (the mesh vertex colour each
+    corner came from): a vertex keeps its number for the colour of its first corner; other
+    colours are added after the existing vertices, in order of first corner."""
+    colour_id, colour_first = weld_rows(mesh_colors)
+    corner_colour = np.take(colour_id, mesh_faces.ravel())
+    corner_vertex = faces.ravel().astype(np.int64)
+    key = corner_vertex * len(colour_first) + corner_colour
+    unique_keys, first_corner, inverse = np.unique(key, return_index=True, return_inverse=True)
+    vertex_of_key = unique_keys // len(colour_first)
+    colour_of_key = np.take(colour_first, unique_keys % len(colour_first))
+    if len(unique_keys) == len(positions):  # no colour seam: numbering unchanged
+        colors = np.empty((len(positions), 3))
+        colors[vertex_of_key] = mesh_colors[colour_of_key]
+        return positions, normals, faces, colors, 0
+    # the primary key of each vertex: its smallest first corner (keys sorted by vertex)
+    by_vertex = np.lexsort((first_corner, vertex_of_key))
+    primary = np.zeros(len(unique_keys), dtype=bool)
+    starts = np.ones(len(by_vertex), dtype=bool)
+    starts[1:] = vertex_of_key[by_vertex[1:]] != vertex_of_key[by_vertex[:-1]]
+    primary[by_vertex[starts]] = True
+    extra = np.flatnonzero(~primary)
+    extra = extra[np.argsort(first_corner[extra], kind="stable")]
+    number = np.empty(len(unique_keys), dtype=np.int64)
+    number[primary] = vertex_of_key[primary]
+    number[extra] = len(positions) + np.arange(len(extra))
+    source = np.concatenate([np.arange(len(positions)), vertex_of_key[extra]])
+    key_of_number = np.empty(len(source), dtype=np.int64)
+    key_of_number[number] = np.arange(len(unique_keys))
+    colors = mesh_colors[colour_of_key[key_of_number]]
+    new_faces = np.take(number, inverse.ravel()).reshape(-1, 3)
+    return positions[source], normals[source], new_faces, colors, len(extra)
+
+
+def _mixed(mesh, mesh_faces, file_unit, file_valid, group, group_vertex, group_normal):
     """Corners with a valid file normal weld by (position, normal); the others use `group`."""
     file_id, file_first = weld_rows(np.hstack([mesh.positions, file_unit]))
-    corner_vertex = mesh.faces.ravel()
+    corner_vertex = mesh_faces.ravel()
     valid = file_valid[corner_vertex]
     key = np.where(valid, file_id[corner_vertex], len(file_first) + group)
     _, first_corner, vertex_of_corner = np.unique(key, return_index=True, return_inverse=True)

@@ -38,30 +38,41 @@ def clip_positions(layout, object_values, frame_values) -> np.ndarray:
     return clip
 
 
+def _vertex_kd(lighting, colors):
+    """kd at each vertex: its colour with VERTEX_COLORS (float32, as the attribute), else
+    None (the material's u_kd)."""
+    return colors.astype(F64) if lighting.spec.vertex_colors else None
+
+
 def _flat_varyings(layout, mv, nm, lighting, two_sided):
     """flat.vert at each triangle's provoking vertex (others are never read)."""
     centroid_view = _affine(mv, layout.face_centroid)
     face_normal_view = normalize_or(layout.face_normal.astype(F64) @ nm.T, Z_AXIS)
-    flat = {"v_color": lighting.shaded_output(centroid_view, face_normal_view)}
+    kd = _vertex_kd(lighting, layout.face_color)  # the colour at the centroid
+    flat = {"v_color": lighting.shaded_output(centroid_view, face_normal_view, kd)}
     if two_sided:
-        flat["v_color_back"] = lighting.shaded_output(centroid_view, -face_normal_view)
+        flat["v_color_back"] = lighting.shaded_output(centroid_view, -face_normal_view, kd)
     return {}, flat
 
 
 def _gouraud_varyings(layout, mv, nm, lighting, two_sided):
     position_view = _affine(mv, layout.position)
     normal_view = normalize_or(layout.normal.astype(F64) @ nm.T, Z_AXIS)
-    smooth = {"v_color": lighting.shaded_output(position_view, normal_view)}
+    kd = _vertex_kd(lighting, layout.color)
+    smooth = {"v_color": lighting.shaded_output(position_view, normal_view, kd)}
     if two_sided:
-        smooth["v_color_back"] = lighting.shaded_output(position_view, -normal_view)
+        smooth["v_color_back"] = lighting.shaded_output(position_view, -normal_view, kd)
     return smooth, {}
 
 
 def _phong_varyings(layout, mv, nm, lighting, two_sided):
     zero = np.zeros(3)
-    return ({"v_position_view": _affine(mv, layout.position),
-             "v_normal_view": normalize_or(layout.normal.astype(F64) @ nm.T, zero)},
-            {"v_face_normal_view": normalize_or(layout.face_normal.astype(F64) @ nm.T, zero)})
+    smooth = {"v_position_view": _affine(mv, layout.position),
+              "v_normal_view": normalize_or(layout.normal.astype(F64) @ nm.T, zero)}
+    if lighting.spec.vertex_colors:
+        smooth["v_kd"] = layout.color.astype(F64)  # interpolated: kd per fragment
+    return smooth, {"v_face_normal_view": normalize_or(layout.face_normal.astype(F64) @ nm.T,
+                                                       zero)}
 
 
 def _colour_from_vertex(frags, front, lighting, two_sided):
@@ -78,7 +89,8 @@ def _colour_per_fragment(frags, front, lighting, two_sided):
     normal = normalize_or(frags.smooth["v_normal_view"], frags.flat["v_face_normal_view"])
     if two_sided:
         normal = np.where(front[:, None], normal, -normal)
-    return lighting.shaded_output(frags.smooth["v_position_view"], normal)
+    return lighting.shaded_output(frags.smooth["v_position_view"], normal,
+                                  frags.smooth.get("v_kd"))
 
 
 # Mode.stage -> (the vertex stage's varyings, the fragment stage's colour)
@@ -100,8 +112,6 @@ class ReferenceEngine:
         vertex stage's varyings, flat and Gouraud lighting included), raster (clip, cover,
         depth, interpolate) and fragment (the fragment stage: Phong lighting)."""
         width, height = uniforms.size
-        spec = for_mode(uniforms.specialisation, mode)
-        two_sided = spec.two_sided
         varyings_for, colour_for = STAGE_FUNCTIONS[MODES[mode].stage]
         target = RasterTarget(width, height)
         color = np.empty((height, width, 3), F64)
@@ -117,6 +127,8 @@ class ReferenceEngine:
 
         for obj, obj_uniforms in zip(prepared.objects, uniforms.objects, strict=True):
             values = obj_uniforms.values
+            spec = for_mode(obj_uniforms.specialisation, mode)  # this object's program
+            two_sided = spec.two_sided
             lighting = Lighting(uniforms.values, values, spec)
             mv = values["u_model_view"].astype(F64)
             nm = values["u_normal_matrix"].astype(F64)

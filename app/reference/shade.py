@@ -63,12 +63,12 @@ class Lighting:
         self.u_dir_diffuse = get("u_dir_diffuse")[:spec.dir_lights]
         self.u_dir_specular = get("u_dir_specular")[:spec.dir_lights]
 
-    def light_term(self, N, L, V, view_defined, i_d, i_s) -> np.ndarray:
+    def light_term(self, N, L, V, view_defined, i_d, i_s, kd) -> np.ndarray:
         ln = dot(L, N)
         lit = ln > 0.0
         result = np.zeros_like(N)
         if self.spec.diffuse:
-            result += self.u_kd * i_d * ln[:, None]
+            result += kd * i_d * ln[:, None]
         if self.spec.specular:
             term = np.where(view_defined, self.specular_term(N, L, V), 0.0)
             result += (self.u_ks * i_s) * term[:, None]
@@ -90,11 +90,17 @@ class Lighting:
             return np.where(defined, specular_power(H, N, self.u_shininess, form), 0.0)
         raise ValueError(f"no specular model {self.spec.specular_model!r}")
 
-    def shade(self, P: np.ndarray, N: np.ndarray) -> np.ndarray:
-        """The equation at view-space points P (M, 3) with unit normals N (M, 3)."""
+    def ambient_coefficient(self, kd) -> np.ndarray:
+        """u_ka, tinted by the vertex colour with VERTEX_COLORS."""
+        return self.u_ka * kd if self.spec.vertex_colors else self.u_ka
+
+    def shade(self, P: np.ndarray, N: np.ndarray, kd=None) -> np.ndarray:
+        """The equation at view-space points P (M, 3) with unit normals N (M, 3) and diffuse
+        coefficient kd ((M, 3) vertex colours; None: the material's u_kd)."""
+        kd = self.u_kd if kd is None else np.asarray(kd, np.float64)
         I = np.zeros_like(P)  # noqa: E741 - the equation's name
         if self.spec.ambient:
-            I += self.u_ka * self.u_ambient
+            I = I + self.ambient_coefficient(kd) * self.u_ambient  # noqa: E741
         if not (self.spec.diffuse or self.spec.specular):
             return I
         p2 = dot(P, P)
@@ -110,15 +116,19 @@ class Lighting:
             present = (t2 > UNDEFINED_LENGTH2) & (t2 > at2)
             L = to_light / np.sqrt(np.where(present, t2, 1.0))[:, None]
             term = self.light_term(N, L, V, view_defined, self.u_point_diffuse[m],
-                                   self.u_point_specular[m])
+                                   self.u_point_specular[m], kd)
             I += np.where(present[:, None], term, 0.0)
         for m in range(len(self.u_dir_direction_view)):
             L = np.broadcast_to(self.u_dir_direction_view[m], P.shape)
             I += self.light_term(N, L, V, view_defined, self.u_dir_diffuse[m],
-                                 self.u_dir_specular[m])
+                                 self.u_dir_specular[m], kd)
         return I
 
-    def shaded_output(self, P: np.ndarray, N: np.ndarray) -> np.ndarray:
+    def shaded_output(self, P: np.ndarray, N: np.ndarray, kd=None) -> np.ndarray:
+        """The lit intensity; the normal as colour; an unlit surface's colour kd."""
         if self.spec.show_normals:
             return 0.5 * N + 0.5
-        return self.shade(P, N)
+        if self.spec.unlit:
+            kd = self.u_kd if kd is None else np.asarray(kd, np.float64)
+            return np.broadcast_to(kd, P.shape).astype(np.float64)
+        return self.shade(P, N, kd)

@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from app.limits import MAX_SHININESS
-from app.prepared import MeshCache, PreparedScene, prepare_scene
+from app.prepared import MeshCache, PreparedScene, object_parts, prepare_scene
 from app.scene import NORMAL_SOURCES, Light, Material, Scene, SceneObject
 from app.shading import MODE_NAMES, SPECULAR_FORMS, SPECULAR_MODELS, TERM_VIEWS
 
@@ -238,7 +238,8 @@ def _turned(light: Light, rotation: np.ndarray, center: np.ndarray) -> Light:
 
 
 def _geometry(obj: SceneObject) -> tuple:
-    return (obj.mesh, obj.normals, obj.crease_angle, obj.translate, obj.rotate, obj.scale)
+    return (obj.mesh, obj.parts, obj.normals, obj.crease_angle, obj.winding, obj.translate,
+            obj.rotate, obj.scale)
 
 
 def restage(prepared: PreparedScene | None, scene: Scene, cache: MeshCache) -> PreparedScene:
@@ -258,9 +259,16 @@ def restage(prepared: PreparedScene | None, scene: Scene, cache: MeshCache) -> P
 def prune(cache: MeshCache, scene: Scene) -> None:
     """Drop cached meshes the scene no longer uses, so sweeping the crease angle or
     dropping file after file does not grow host memory."""
-    wanted = {(obj.mesh, obj.normals, float(obj.crease_angle)) for obj in scene.objects}
-    for key in [k for k in cache.laid_out if k not in wanted]:
+    def used(key: tuple, settings) -> bool:  # an object not yet resolved may use any parts
+        spec, parts, *rest = key
+        return any(obj.mesh == spec and object_parts(obj) in (parts, None)
+                   and settings(obj) == tuple(rest) for obj in scene.objects)
+
+    for key in [k for k in cache.laid_out if not used(k, lambda obj: (
+            obj.normals, float(obj.crease_angle), obj.winding))]:
         del cache.laid_out[key]
+    for key in [k for k in cache.meshes if not used(k, lambda obj: ())]:
+        del cache.meshes[key]
     specs = {obj.mesh for obj in scene.objects}
     for spec in [s for s in cache.loaded if s not in specs]:
         del cache.loaded[spec]

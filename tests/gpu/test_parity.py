@@ -18,7 +18,6 @@ from __future__ import annotations
 import itertools
 import re
 from dataclasses import fields
-from types import SimpleNamespace
 
 import moderngl
 import numpy as np
@@ -45,7 +44,10 @@ pytestmark = pytest.mark.gl
 
 # Which values each Specialisation field takes in the variants. Light counts: 0 (the arrays
 # compiled out) and 2 (arrays of two).
-CHOICES = {"specular_form": SPECULAR_FORMS, "specular_model": SPECULAR_MODELS}
+CHOICES = {"specular_form": SPECULAR_FORMS, "specular_model": SPECULAR_MODELS,
+           # True replaces the lighting by another output: the extreme with everything
+           # compiled in (the last values) has them off
+           "show_normals": (True, False), "unlit": (True, False)}
 COUNTS = (0, 2)
 # GLSL constants with no Python twin, and why.
 GPU_ONLY = {"LOG1P_SERIES_LIMIT": "the reference evaluates log1p exactly in float64"}
@@ -100,8 +102,8 @@ def variants(table: dict[str, tuple]) -> list[dict]:
 def program(renderer: Renderer, row: dict):
     spec = Specialisation(**{k: v for k, v in row.items()
                              if k not in ("mode", "general", "face_ids")})
-    return renderer.program_for(row["mode"], SimpleNamespace(specialisation=spec),
-                                general=row["general"], face_ids=row["face_ids"])
+    return renderer.program_for(row["mode"], spec, general=row["general"],
+                                face_ids=row["face_ids"])
 
 
 def produced_uniforms() -> set[str]:
@@ -178,7 +180,7 @@ def test_the_parity_check_sees_an_unused_uniform_and_an_unproduced_one(active):
 def test_every_vertex_attribute_is_read_by_some_program(active):
     _, attributes, _ = active
     used = set().union(*attributes.values())
-    assert used == {name for name, _ in ATTRIBUTES}
+    assert used == {name for name, _, _ in ATTRIBUTES}
 
 
 def test_a_program_using_a_uniform_nothing_writes_is_refused(egl_ctx, tmp_path):

@@ -45,9 +45,9 @@ void main() {
     vec3 b = texelFetch(u_b, texel, 0).xyz;
     vec3 c = texelFetch(u_c, texel, 0).xyz;
 #if PROBE == 1
-    f_out = vec4(light_term(a, b, c, true, vec3(1.0), vec3(1.0)), 1.0);   // N, L, V
+    f_out = vec4(light_term(a, b, c, true, vec3(1.0), vec3(1.0), u_kd), 1.0);  // N, L, V
 #else
-    f_out = vec4(shade(a, b), 1.0);                                        // P, N
+    f_out = vec4(shade(a, b, u_kd), 1.0);                                     // P, N
 #endif
 }
 """
@@ -130,5 +130,6 @@ def reference(probe: str, a, b, c=None, *, spec: Specialisation, uniforms=None) 
     a, b = (np.asarray(v, np.float32).astype(np.float64) for v in (a, b))
     if probe == "light_term":
         V = np.asarray(c, np.float32).astype(np.float64)
-        return lighting.light_term(a, b, V, np.ones(len(a), bool), np.ones(3), np.ones(3))
+        return lighting.light_term(a, b, V, np.ones(len(a), bool), np.ones(3), np.ones(3),
+                                   lighting.u_kd)
     return lighting.shade(a, b)

@@ -331,7 +331,7 @@ def test_point_light_exactly_on_a_vertex_of_a_transformed_dish(engines):
         render_modes(engines, prepared, ("flat", "phong"), uniforms, agree=False)
         # The reference's vertex colours, from the float32 inputs the GPU has:
         values = uniforms.objects[0].values
-        lighting = Lighting(uniforms.values, values, uniforms.specialisation)
+        lighting = Lighting(uniforms.values, values, uniforms.objects[0].specialisation)
         mv = values["u_model_view"].astype(np.float64)
         layout = prepared.objects[0].layout
         p_view = layout.position.astype(np.float64) @ mv[:3, :3].T + mv[:3, 3]

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import trimesh
@@ -12,7 +14,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from app.errors import ShadelabError
-from app.layout import ATTRIBUTES, PROVOKING_CORNER, VERTEX_FORMAT, build_layout
+from app.layout import ATTRIBUTES, PROVOKING_CORNER, build_layout, vertex_format
 from app.meshes import MeshData, MeshWithNormals
 
 TARGET_RATIO = 1.05  # the layout's target: vertices <= 1.05 * max(V, F) on closed meshes
@@ -205,16 +207,38 @@ def test_interleaved_follows_attributes():
     shape = trimesh.creation.icosphere(subdivisions=1)
     layout = build_layout(make_prepared(shape.vertices, shape.faces))
     packed = layout.interleaved()
-    widths = [width for _, width in ATTRIBUTES]
-    assert [name for name, _ in ATTRIBUTES] == [
-        "in_position", "in_normal", "in_face_normal", "in_face_centroid"]
+    assert [name for name, _, _ in ATTRIBUTES] == [
+        "in_position", "in_normal", "in_face_normal", "in_face_centroid", "in_color",
+        "in_face_color"]
+    # a mesh without colours has no colour attributes: it pays nothing for them
+    assert layout.attributes == tuple(a for a in ATTRIBUTES if a[2])
+    widths = [width for _, width, _ in layout.attributes]
     assert packed.dtype == np.float32 and packed.flags.c_contiguous
     assert packed.shape == (layout.vertex_count, sum(widths))
-    assert VERTEX_FORMAT == " ".join(f"{w}f" for w in widths)
+    assert vertex_format(layout.attributes) == " ".join(f"{w}f" for w in widths)
     columns = np.split(packed, np.cumsum(widths)[:-1], axis=1)
     for column, array in zip(columns, (layout.position, layout.normal, layout.face_normal,
                                        layout.face_centroid), strict=True):
         np.testing.assert_array_equal(column, array)
+
+
+def test_vertex_colours_follow_their_vertices_and_flat_gets_the_centroid_colour():
+    shape = trimesh.creation.icosphere(subdivisions=1)
+    mesh = make_prepared(shape.vertices, shape.faces)
+    colors = np.random.default_rng(3).random((len(mesh.positions), 3))
+    layout = build_layout(replace(mesh, colors=colors))
+    assert layout.attributes == ATTRIBUTES
+    np.testing.assert_array_equal(layout.color,
+                                  colors[layout.source_vertex].astype(np.float32))
+    provoking = layout.indices[:, PROVOKING_CORNER]
+    centroid = colors[mesh.faces].mean(axis=1)  # the colour at the centroid: 1/3 each
+    np.testing.assert_allclose(layout.face_color[provoking], centroid, rtol=1e-7, atol=0)
+    others = np.setdiff1d(np.arange(layout.vertex_count), provoking)
+    assert not layout.face_color[others].any()  # the face slot, as for the normal
+    packed = layout.interleaved()
+    assert packed.shape == (layout.vertex_count, 18)
+    np.testing.assert_array_equal(packed[:, 12:15], layout.color)
+    np.testing.assert_array_equal(packed[:, 15:18], layout.face_color)
 
 
 @pytest.mark.parametrize("faces, message", [

@@ -64,7 +64,7 @@ def test_metallic_roughness_maps_to_kd_ks_alpha_ka(tmp_path):
     # displayed base (0.5, 1, 0); kd = base * 0.75; ks = 0.04 * 0.75 + base * 0.25
     np.testing.assert_allclose(material.kd, [0.375, 0.75, 0.0], atol=1e-7)
     np.testing.assert_allclose(material.ks, [0.155, 0.28, 0.03], atol=1e-7)
-    np.testing.assert_allclose(material.ka, [0.25 * 0.53, 0.25, 0.25 * 0.03], atol=1e-7)
+    np.testing.assert_allclose(material.ka, [0.53, 1.0, 0.03], atol=1e-7)  # min(1, kd + ks)
     assert material.shininess == pytest.approx(7.5)
     assert (material.name, material.lighting, material.origin) == (
         "mixed", "full", "gltf-metallic-roughness")
@@ -74,7 +74,7 @@ def test_defaults_are_the_specification_s_white_rough_metal(tmp_path):
     material = materials_file(tmp_path, {}).parts[0].material
     assert material.name == "material#0"
     assert material.kd == (0.0, 0.0, 0.0) and material.ks == (1.0, 1.0, 1.0)
-    assert material.ka == (0.25, 0.25, 0.25) and material.shininess == 1.0
+    assert material.ka == (1.0, 1.0, 1.0) and material.shininess == 1.0
 
 
 def test_a_primitive_without_a_material_has_none(tmp_path):
@@ -95,7 +95,7 @@ def test_specular_glossiness_maps_directly(tmp_path):
         "diffuseFactor": [HALF_SHOWN_LINEAR, 0, 0, 1], "specularFactor": [1, 1, 1],
         "glossinessFactor": 0.75}}}).parts[0].material
     np.testing.assert_allclose(material.kd, [0.5, 0.0, 0.0], atol=1e-7)
-    assert material.ks == (1.0, 1.0, 1.0) and material.ka == (0.25, 0.25, 0.25)
+    assert material.ks == (1.0, 1.0, 1.0) and material.ka == (1.0, 1.0, 1.0)
     assert material.shininess == pytest.approx(127.5)  # roughness 1 - 0.75
     assert material.origin == "gltf-specular-glossiness"
 

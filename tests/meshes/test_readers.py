@@ -452,9 +452,9 @@ def test_info_lists_parts_materials_and_warnings(tmp_path):
     result = run_cli("info", path)
     assert result.returncode == 0, result.stderr
     assert "parts               2" in result.stdout
-    assert "left: 2 triangles, material 'red' (mtl, full: ka 0.1 0.1 0.1, kd 1 0 0" \
+    assert "left: 2 triangles, open, material 'red' (mtl, full: ka 0.1 0.1 0.1, kd 1 0 0" \
         in result.stdout
-    assert "right: 1 triangles, material 'green' (mtl, ambient+diffuse" in result.stdout
+    assert "right: 1 triangles, open, material 'green' (mtl, ambient+diffuse" in result.stdout
     assert "lib.mtl: ignored (outside the Phong model): Ke" in result.stdout
     report = json.loads(run_cli("info", path, "--json").stdout)
     parts = report["objects"][0]["parts"]

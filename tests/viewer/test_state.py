@@ -213,7 +213,8 @@ def test_prune_keeps_only_what_the_scene_uses():
         prepare_scene(s.scene, cache)
     assert len(cache.laid_out) == 4
     prune(cache, s.scene)
-    assert list(cache.laid_out) == [(CUBE, "file", 50.0)]
+    assert list(cache.laid_out) == [(CUBE, (1,), "file", 50.0, "outward")]
+    assert list(cache.meshes) == [(CUBE, (1,))]
     assert list(cache.loaded) == [CUBE]
     s.scene = Scene(camera=s.scene.camera, objects=(SceneObject(mesh="builtin:plane"),))
     prune(cache, s.scene)

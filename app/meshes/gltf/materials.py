@@ -9,7 +9,8 @@ function (IEC 61966-2-1), the way a glTF viewer shows it, and then mapped:
   alpha = (1 - r^4) / (2 r^4), r = roughness    GGX width r^2 ~ Beckmann width m; Blinn-Phong
                                                 exponent 2/m^2 - 2; Phong's (R.V) exponent
                                                 is a quarter of Blinn-Phong's (N.H)
-  ka = AMBIENT_SHARE * min(1, kd + ks)
+  ka = min(1, kd + ks)                          the light from everywhere, returned as
+                                                diffuse and specular reflection return it
 
 clamped to MIN_SHININESS..MAX_SHININESS. KHR_materials_unlit: the base colour, unlit.
 KHR_materials_pbrSpecularGlossiness: kd = diffuse, ks = specular, r = 1 - glossiness.
@@ -26,8 +27,6 @@ from app.meshes.parts import FileMaterial
 UNLIT = "KHR_materials_unlit"
 SPECULAR_GLOSSINESS = "KHR_materials_pbrSpecularGlossiness"
 DIELECTRIC_REFLECTANCE = 0.04  # F0 of the glTF metallic-roughness BRDF for non-metals
-# ka: the neutral material's ambient share (ka / kd = 0.15 / 0.6 in the fitted scene)
-AMBIENT_SHARE = 0.25
 # Below 1 a Phong lobe is wider than a cosine and ends in a visible edge at R.V = 0; above
 # 10,000 (roughness < 0.084) a point light's highlight is smaller than a pixel.
 MIN_SHININESS, MAX_SHININESS = 1.0, 10_000.0
@@ -104,7 +103,7 @@ class Materials:
                                  "gltf-unlit"), base, 1.0)
         kd = base_shown * (1 - metallic)
         ks = DIELECTRIC_REFLECTANCE * (1 - metallic) + base_shown * metallic
-        return (FileMaterial(name, _rgb(AMBIENT_SHARE * np.minimum(1, kd + ks)), _rgb(kd),
+        return (FileMaterial(name, _rgb(np.minimum(1, kd + ks)), _rgb(kd),
                              _rgb(ks), shininess_from_roughness(roughness), "full",
                              "gltf-metallic-roughness"), base, 1 - metallic)
 
@@ -113,7 +112,7 @@ class Materials:
         specular = np.array(self._factor(extension, "specularFactor", 3, (1, 1, 1), what))
         glossiness = self._factor(extension, "glossinessFactor", 1, (1,), what)[0]
         kd, ks = displayed(diffuse), displayed(specular)
-        return (FileMaterial(name, _rgb(AMBIENT_SHARE * np.minimum(1, kd + ks)), _rgb(kd),
+        return (FileMaterial(name, _rgb(np.minimum(1, kd + ks)), _rgb(kd),
                              _rgb(ks), shininess_from_roughness(1 - glossiness), "full",
                              "gltf-specular-glossiness"), diffuse, 1.0)
 

@@ -1,0 +1,155 @@
+"""The fitted scene shows every mesh lit, whichever way it winds (app/fitted_scene.py,
+docs/model.md#the-fitted-scene): no covered pixel gets ambient light alone where a light
+faces the side of the surface the camera sees.
+
+Per covered pixel (GL float32 frame), its triangle's geometric normal turned towards the eye
+is the side seen; a light faces it when L·N > FACING. Where one does, the diffuse term adds at
+least kd·i_d·FACING = 0.6·0.3·0.2 = 0.036 (the dimmer fill light) to the ambient ka·i_a: a
+pixel at or below ka·i_a + UNLIT_MARGIN is unlit. FACING keeps away from grazing light, where
+a vertex normal (Gouraud, Phong) may lean the other way from the face's; EDGE_ON leaves out the
+triangles the camera sees within ~3° of edge-on: on a silhouette the back triangle of a closed
+mesh may win a pixel the front one just misses, and which side it shows is not defined there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app import api
+from app.fitted_scene import AMBIENT, NEUTRAL
+from app.meshes.builtins import builtin_arrays
+from app.prepared import prepare_scene
+from app.scene_parts import resolve_parts
+from app.shading import MODE_NAMES
+from app.uniforms import frame_uniforms
+
+pytestmark = pytest.mark.gl
+
+SIZE = (96, 72)
+FACING = 0.2
+EDGE_ON = 0.05  # |cos| between the view direction and the triangle's normal
+UNLIT_MARGIN = 0.01
+AMBIENT_ONLY = max(NEUTRAL.ka) * max(AMBIENT)
+
+
+def write_off(path, positions, faces):
+    lines = ["OFF", f"{len(positions)} {len(faces)} 0"]
+    lines += [" ".join(repr(float(c)) for c in p) for p in positions]
+    lines += ["3 " + " ".join(str(int(i)) for i in f) for f in faces]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def back_facing_triangle(tmp_path):
+    """One triangle whose front faces -z: the fitted camera (in front, +z) sees its back."""
+    return write_off(tmp_path / "triangle.off", [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 2, 1]])
+
+
+def open_terrain(tmp_path):
+    """A bumpy open surface wound to face away from the camera (down its -z)."""
+    n = 12
+    x, y = np.meshgrid(np.linspace(-1, 1, n), np.linspace(-1, 1, n))
+    z = 0.25 * np.sin(2.5 * x) * np.cos(2.0 * y)
+    positions = np.c_[x.ravel(), y.ravel(), z.ravel()]
+    faces = []
+    for row in range(n - 1):
+        for col in range(n - 1):
+            a, b = row * n + col, row * n + col + 1
+            c, d = a + n, b + n
+            faces += [[a, c, b], [b, c, d]]  # clockwise seen from +z
+    return write_off(tmp_path / "terrain.off", positions, faces)
+
+
+def inward_sphere(tmp_path):
+    """A closed icosphere wound inwards (every face reversed)."""
+    positions, faces = builtin_arrays("builtin:icosphere?subdivisions=2")
+    return write_off(tmp_path / "inward.off", positions, faces[:, ::-1])
+
+
+CASES = {"back-facing triangle": back_facing_triangle, "open terrain": open_terrain,
+         "inward-wound sphere": inward_sphere}
+
+
+def face_geometry_world(prepared):
+    """Per prepared face id: world centroid and unit geometric normal."""
+    centroids, normals = [], []
+    for obj in prepared.objects:
+        corners = obj.mesh.positions[obj.mesh.faces]  # recentred model coordinates
+        world = corners @ obj.model[:3, :3].T + obj.model[:3, 3]
+        cross = np.cross(world[:, 1] - world[:, 0], world[:, 2] - world[:, 0])
+        normals.append(cross / np.linalg.norm(cross, axis=1, keepdims=True))
+        centroids.append(world.mean(axis=1))
+    return np.concatenate(centroids), np.concatenate(normals)
+
+
+def lit_where_a_light_faces(prepared, frame) -> tuple[int, int]:
+    """(covered pixels a light faces, those of them that got ambient light only)."""
+    scene = prepared.scene
+    centroid, normal = face_geometry_world(prepared)
+    to_eye = np.asarray(scene.camera.eye, np.float64) - centroid
+    cos_view = np.einsum("ij,ij->i", to_eye, normal) / np.linalg.norm(to_eye, axis=1)
+    seen = np.where((cos_view >= 0)[:, None], normal, -normal)  # the side the camera sees
+    facing = np.zeros(len(seen), bool)
+    for light in scene.lights:
+        if light.kind == "point":
+            to_light = np.asarray(light.position) - centroid
+            to_light /= np.linalg.norm(to_light, axis=1, keepdims=True)
+        else:
+            to_light = np.broadcast_to(light.direction, seen.shape)
+        facing |= np.einsum("ij,ij->i", to_light, seen) > FACING
+    facing &= np.abs(cos_view) > EDGE_ON
+    covered = frame.face >= 0
+    faced = covered & facing[np.where(covered, frame.face, 0)]
+    unlit = faced & (frame.color.max(axis=-1) <= AMBIENT_ONLY + UNLIT_MARGIN)
+    return int(faced.sum()), int(unlit.sum())
+
+
+@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("mode", MODE_NAMES)
+def test_no_pixel_a_light_faces_is_left_unlit(tmp_path, case, mode):
+    path = CASES[case](tmp_path)
+    prepared = api.prepare(api.load(path))
+    frame = api.render(prepared, mode, size=SIZE)
+    assert np.isfinite(frame.color).all()
+    faced, unlit = lit_where_a_light_faces(prepared, frame)
+    assert faced > 200, f"{case}: the test needs pixels a light faces ({faced})"
+    assert unlit == 0, f"{case} ({mode}): {unlit} of {faced} pixels a light faces are unlit"
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_lit_one_sided_as_wound_they_would_be_unlit(tmp_path, case):
+    """The negative control: the same scenes lit one-sided with the file's winding leave
+    most of what the camera sees unlit, so the check above can fail."""
+    from dataclasses import replace
+
+    scene = api.load(CASES[case](tmp_path))
+    as_wound = replace(scene, objects=tuple(replace(obj, two_sided=False, winding="file")
+                                            for obj in scene.objects))
+    prepared = prepare_scene(as_wound)
+    frame = api.render(prepared, "phong", size=SIZE)
+    faced, unlit = lit_where_a_light_faces(prepared, frame)
+    assert unlit > 0.5 * faced, (case, unlit, faced)
+
+
+def test_the_fitted_scene_decides_two_sidedness_and_winding_per_part(tmp_path):
+    """Open parts two-sided, closed ones one-sided (their programs say so); an inward-wound
+    closed mesh reversed, and info and the warnings say it."""
+    from app.info import info_report
+
+    scene = api.load(inward_sphere(tmp_path))
+    prepared = api.prepare(scene)
+    (obj,) = prepared.objects
+    assert obj.mesh.closed and obj.mesh.winding_reversed and obj.mesh.signed_volume < 0
+    assert not obj.two_sided
+    assert not frame_uniforms(prepared).objects[0].specialisation.two_sided
+    assert any("drawn with its winding reversed" in w for w in obj.mesh.warnings)
+    stats = info_report(str(tmp_path / "inward.off"))["objects"][0]
+    assert stats["winding_reversed"] and stats["closed"] and stats["signed_volume"] < 0
+    terrain = api.prepare(api.load(open_terrain(tmp_path)))
+    assert not terrain.objects[0].mesh.closed and terrain.objects[0].two_sided
+    assert frame_uniforms(terrain).objects[0].specialisation.two_sided
+    outward = resolve_parts(api.load("builtin:icosphere?subdivisions=1"), api._MESHES)
+    prepared_outward = prepare_scene(outward)
+    assert not prepared_outward.objects[0].mesh.winding_reversed
+    assert not prepared_outward.objects[0].two_sided
