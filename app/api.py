@@ -20,6 +20,7 @@ from app.engines import engine
 from app.frame import Frame
 from app.loading import load as load_path
 from app.prepared import MeshCache, PreparedScene, prepare_scene
+from app.render_options import check_request
 from app.rendering import render_frame
 from app.scene import Scene
 
@@ -45,6 +46,7 @@ def render(scene: Scene | PreparedScene, mode: str | None = None, size=None, *,
     """Render one mode of a scene into a Frame (colour, depth, face ids, 8-bit image).
 
     analysis=False (GL only) renders just the 8-bit image, the cheaper path PNG output uses."""
+    check_request(mode, size, samples, engine_name, camera)  # before the scene is prepared
     prepared = scene if isinstance(scene, PreparedScene) else prepare(scene)
     return render_frame(prepared, mode, size, engine_name=engine_name, samples=samples,
                         camera=camera, analysis=analysis)

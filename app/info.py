@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from app.errors import ShadelabError
+from app.inputs import out_of_memory_names
 from app.layout import build_layout
 from app.meshes import with_normals
 from app.meshes.load import read_mesh_parts
@@ -44,16 +45,17 @@ def mesh_statistics(spec: str, normals: str = SceneObject.normals,
                     winding: str = SceneObject.winding) -> dict:
     """The whole file as one mesh, and each of its parts as the object it is drawn as
     (its own closedness and winding: docs/model.md#winding)."""
-    file = read_mesh_parts(spec)
-    loaded = file.mesh(file.every_part)
-    mesh = with_normals(loaded, normals=normals, crease_angle=crease_angle, winding=winding)
-    layout = build_layout(mesh)
-    parts = [_part(part) for part in loaded.parts]
-    if len(parts) > 1:  # each part alone: how it is drawn as an object of its own
-        for number, part in enumerate(parts, start=1):
-            part.update(_part_winding(file, number, normals, crease_angle, winding))
-    elif parts:
-        parts[0].update(_winding(mesh))
+    with out_of_memory_names(spec):
+        file = read_mesh_parts(spec)
+        loaded = file.mesh(file.every_part)
+        mesh = with_normals(loaded, normals=normals, crease_angle=crease_angle, winding=winding)
+        layout = build_layout(mesh)
+        parts = [_part(part) for part in loaded.parts]
+        if len(parts) > 1:  # each part alone: how it is drawn as an object of its own
+            for number, part in enumerate(parts, start=1):
+                part.update(_part_winding(file, number, normals, crease_angle, winding))
+        elif parts:
+            parts[0].update(_winding(mesh))
     vertices, faces = len(mesh.positions), len(mesh.faces)
     positions = loaded.positions
     low, high = positions.min(axis=0), positions.max(axis=0)

@@ -1,4 +1,5 @@
-"""The bounds shadelab accepts, each stated once: images, scene values, lights, meshes."""
+"""The bounds shadelab accepts, each stated once: images, scene values, lights, meshes, input
+files, samples and the reference's memory (docs/limits.md says why each is what it is)."""
 
 from __future__ import annotations
 
@@ -18,3 +19,10 @@ MAX_MESH_PARTS = 100_000  # parts of one file (glTF primitives x node instances;
 MAX_COMPONENT_DEPTH = 100  # 3MF component nesting: trimesh's graph grows super-linearly in it
 MAX_UNBACKED_ELEMENTS = 1 << 20  # glTF accessor without a bufferView: no bytes bound its count
 MAX_COMPRESSION_RATIO = 100  # OpenCTM MG1/MG2 data: declared bytes per byte in the file
+DEFAULT_MAX_INPUT_MB = 256  # input file size, MB (2^20 bytes); SHADELAB_MAX_INPUT_MB or the
+#                             commands' --max-input-mb override it (app/inputs.py)
+MAX_SCENE_BYTES = 1 << 20  # a scene file: a page of TOML; tomllib takes seconds per MiB
+MAX_SAMPLES = 16  # MSAA samples asked for; the driver's own maximum is checked too
+REFERENCE_BYTES_PER_PIXEL = 300  # the NumPy reference's peak (with compare's GL frames): 284
+#                                  measured at full coverage (docs/limits.md#the-reference-renderer)
+REFERENCE_MAX_BYTES = 6 << 30  # a reference render estimated beyond this is refused

@@ -6,6 +6,7 @@ Shared by every front end (the API, `shadelab render`, `compare`, the viewer).
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -30,12 +31,12 @@ def load(path: str | Path | None, cache: MeshCache) -> Scene:
     if Path(text).suffix.lower() in SCENE_SUFFIXES:
         return resolve_parts(load_scene(text), cache)
     spec = resolve_mesh_spec(text, Path.cwd())
-    if not spec.startswith("builtin:"):
-        spec = str(Path(spec).resolve())
+    if not spec.startswith("builtin:"):  # absolute, links kept: messages name what was typed
+        spec = os.path.abspath(spec)
     parts = resolve_parts(fitted_scene(spec, (0, 0, 0), 1.0, source=text), cache).objects
     low, high = np.full(3, np.inf), np.full(3, -np.inf)
-    meshes = [cache.mesh_and_layout(obj.mesh, obj.normals, obj.crease_angle,
-                                    object_parts(obj), obj.winding)[0] for obj in parts]
+    meshes = [cache.mesh_and_layouts(obj.mesh, obj.normals, obj.crease_angle,
+                                     object_parts(obj), obj.winding)[0] for obj in parts]
     for mesh in meshes:  # the parts' bounding box, in the file's coordinates
         low = np.minimum(low, mesh.center + mesh.positions.min(axis=0))
         high = np.maximum(high, mesh.center + mesh.positions.max(axis=0))

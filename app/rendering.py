@@ -4,11 +4,11 @@ the demo's triptych share."""
 from __future__ import annotations
 
 from app.engines import engine
-from app.errors import ShadelabError
 from app.frame import Frame, assert_finite
 from app.loading import load
 from app.prepared import MeshCache, PreparedScene, prepare_scene
-from app.shading import MODES, for_mode
+from app.render_options import check_reference_size, check_request
+from app.shading import CLASSIC, SPECULAR_MODELS, for_mode
 from app.uniforms import frame_uniforms
 
 
@@ -16,18 +16,28 @@ def render_frame(prepared: PreparedScene, mode: str | None = None, size=None, *,
                  engine_name: str = "gl", samples: int = 0, camera=None,
                  analysis: bool = True) -> Frame:
     """One mode (None: the scene's own) of a prepared scene. analysis=False (GL only)
-    renders just the 8-bit image, the cheaper path PNG output uses."""
+    renders just the 8-bit image, the cheaper path PNG output uses. The request is checked
+    as the command line checks it (app/render_options.py), with the same words."""
+    size, samples = check_request(mode, size, samples, engine_name, camera)
     mode = mode or prepared.scene.render.mode
-    if mode not in MODES:
-        raise ShadelabError(f"unknown mode {mode!r}; use one of {', '.join(MODES)}")
     uniforms = frame_uniforms(prepared, camera, size)
     eng = engine(engine_name)
     if engine_name == "gl":
         frame = eng.render(prepared, uniforms, mode, samples=samples, analysis=analysis)
     else:
+        check_reference_size(uniforms.size)
         frame = eng.render(prepared, uniforms, mode)
     frame.info["specular_model"] = for_mode(uniforms.specialisation, mode).specular_model
     return frame
+
+
+def requested_panels(mode: str | None, specular_model: str | None
+                     ) -> tuple[list[str | None], list[str | None]]:
+    """(modes, specular models) a command asks for: "all" is every classic method or every
+    model; None is the scene's own."""
+    modes = list(CLASSIC) if mode == "all" else [mode]
+    models = list(SPECULAR_MODELS) if specular_model == "all" else [specular_model]
+    return modes, models
 
 
 def render_modes(path, modes: list[str | None], size, engine_name: str, samples: int,

@@ -30,15 +30,19 @@ class Mode:
     # programs as #defines and seen by the reference through the same Specialisation, so a
     # method that is another program's variant ("Phong plus one define") stays one row.
     defines: tuple[tuple[str, object], ...] = ()
+    # what the mode reads per face, which picks its buffers (app/layout/per_mode.py):
+    # "always", "fallback" (only where interpolated vertex normals vanish) or "never"
+    face_slot: str = "never"
 
 
 MODES: dict[str, Mode] = {m.name: m for m in (
     Mode("flat", "Flat", ("1", "F"), "flat", "centroid", "#d62728",
-         "one intensity per triangle: the equation at its centroid with the face normal"),
+         "one intensity per triangle: the equation at its centroid with the face normal",
+         face_slot="always"),
     Mode("gouraud", "Gouraud", ("2", "G"), "gouraud", "vertex", "#1f77b4",
          "intensity interpolation: the equation at each vertex, colour interpolated"),
     Mode("phong", "Phong", ("3", "P"), "phong", "fragment", "#2ca02c",
-         "normal-vector interpolation: the equation at every pixel"),
+         "normal-vector interpolation: the equation at every pixel", face_slot="fallback"),
 )}
 
 MODE_NAMES = tuple(MODES)

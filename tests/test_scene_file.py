@@ -157,7 +157,7 @@ def test_the_mesh_cache_keeps_at_most_its_limit_most_recent_first():
 
     cache = MeshCache(limit=2)
     for sections in (3, 4, 5, 4):
-        cache.mesh_and_layout(f"builtin:cone?sections={sections}", "file", 30.0)
+        cache.mesh_and_layouts(f"builtin:cone?sections={sections}", "file", 30.0)
     assert [key[0] for key in cache.laid_out] == ["builtin:cone?sections=5",
                                                  "builtin:cone?sections=4"]
     assert sorted(cache.loaded) == ["builtin:cone?sections=4", "builtin:cone?sections=5"]

@@ -1,14 +1,18 @@
-"""The provoking-vertex layout: one vertex buffer and one index buffer serving all three
-modes (build.py), with the provoking corners assigned by matching.py."""
+"""The layouts a mode draws: the provoking-vertex layout (build.py, with the provoking corners
+assigned by matching.py), the shared-vertex layout (shared.py) and which mode draws which
+(per_mode.py)."""
 
 from app.layout.build import (
     ATTRIBUTES,
+    COLOR_ATTRIBUTES,
     PROVOKING,
     PROVOKING_CORNER,
+    VERTEX_ATTRIBUTES,
     Layout,
     build_layout,
+    interleave,
     vertex_format,
 )
 
-__all__ = ["ATTRIBUTES", "PROVOKING", "PROVOKING_CORNER", "Layout", "build_layout",
-           "vertex_format"]
+__all__ = ["ATTRIBUTES", "COLOR_ATTRIBUTES", "PROVOKING", "PROVOKING_CORNER",
+           "VERTEX_ATTRIBUTES", "Layout", "build_layout", "interleave", "vertex_format"]

@@ -1,8 +1,10 @@
-"""Provoking-vertex layout: one vertex buffer and one index buffer serving all three modes.
+"""Provoking-vertex layout: the vertex and index buffers of the modes that read a face slot.
 
 Each triangle's index triple is rotated so that its provoking vertex is a vertex that no
 other triangle uses as provoking; that vertex's face slot carries the triangle's face normal
-and centroid. Flat mode reads the face slot through a `flat` output; smooth modes ignore it.
+and centroid. Flat mode reads the face slot through a `flat` output. Modes that need no face
+slot draw the mesh's own vertices instead (app/layout/shared.py); which mode draws which is
+the Mode table's `face_slot` (app/layout/per_mode.py, docs/buffers.md).
 """
 
 from __future__ import annotations
@@ -22,16 +24,20 @@ PROVOKING = "last"
 PROVOKING_CORNER = 2
 
 # The vertex format, the one place it is defined: GLSL name, float32 components, and whether
-# every layout has it (False: only layouts of meshes with per-vertex colours, read by the
-# programs compiled with VERTEX_COLORS). A layout's field is the name without "in_".
+# it belongs to each vertex ("vertex": every layout has it) or to the face slot ("face": only
+# the provoking layout has it). A layout's field is the name without "in_".
 ATTRIBUTES = (
-    ("in_position", 3, True),
-    ("in_normal", 3, True),
-    ("in_face_normal", 3, True),
-    ("in_face_centroid", 3, True),
-    ("in_color", 3, False),  # per-vertex kd
-    ("in_face_color", 3, False),  # face slot: the colour at the centroid (flat)
+    ("in_position", 3, "vertex"),
+    ("in_normal", 3, "vertex"),
+    ("in_face_normal", 3, "face"),
+    ("in_face_centroid", 3, "face"),
+    ("in_color", 3, "vertex"),  # per-vertex kd
+    ("in_face_color", 3, "face"),  # the colour at the triangle's centroid (flat)
 )
+VERTEX_ATTRIBUTES = tuple(a for a in ATTRIBUTES if a[2] == "vertex")
+# Held only by the layouts of meshes with per-vertex colours (their field is None otherwise),
+# read only by programs compiled with VERTEX_COLORS: a mesh without colours pays nothing.
+COLOR_ATTRIBUTES = ("in_color", "in_face_color")
 
 
 def vertex_format(attributes) -> str:
@@ -39,16 +45,26 @@ def vertex_format(attributes) -> str:
     return " ".join(f"{n}f" for _, n, _ in attributes)
 
 
-@dataclass(frozen=True)
-class Layout:
-    position: np.ndarray  # (N, 3) float32, model space (recentred)
-    normal: np.ndarray  # (N, 3) float32, smooth unit normal
-    face_normal: np.ndarray  # (N, 3) float32, face slot: meaningful at provoking vertices
-    face_centroid: np.ndarray  # (N, 3) float32, face slot
-    indices: np.ndarray  # (F, 3) uint32, rows rotated so row[PROVOKING_CORNER] is provoking
-    source_vertex: np.ndarray  # (N,) int64, the prepared-mesh vertex each one copies
-    color: np.ndarray | None = None  # (N, 3) float32 per-vertex kd, or None (no colours)
-    face_color: np.ndarray | None = None  # (N, 3) float32 face slot: the centroid's colour
+def interleave(layout, attributes) -> np.ndarray:
+    """(N, components) float32: the layout's attribute arrays side by side, in order."""
+    return np.ascontiguousarray(
+        np.hstack([getattr(layout, name.removeprefix("in_")) for name, _, _ in attributes]),
+        dtype=np.float32)
+
+
+class BufferArrays:
+    """What the renderer needs of a layout: its attribute arrays (`attributes`, in order; a
+    field per attribute, named without "in_"), `indices` (F, 3) and whether it has the face
+    slot."""
+
+    kinds: tuple = ()  # the ATTRIBUTES a layout of this kind can hold
+    has_face_slot: bool = False
+
+    @property
+    def attributes(self) -> tuple:
+        """The attributes this layout holds, in order (the colours only where it has them)."""
+        return tuple(a for a in self.kinds if a[0] not in COLOR_ATTRIBUTES
+                     or getattr(self, a[0].removeprefix("in_")) is not None)
 
     @property
     def vertex_count(self) -> int:
@@ -58,19 +74,24 @@ class Layout:
     def face_count(self) -> int:
         return len(self.indices)
 
-    @property
-    def attributes(self) -> tuple:
-        """The ATTRIBUTES this layout holds, in order."""
-        return tuple(a for a in ATTRIBUTES if a[2] or getattr(self, _field(a)) is not None)
-
     def interleaved(self) -> np.ndarray:
         """(N, components) float32 in `attributes` order, ready for one VBO."""
-        return np.ascontiguousarray(
-            np.hstack([getattr(self, _field(a)) for a in self.attributes]), dtype=np.float32)
+        return interleave(self, self.attributes)
 
 
-def _field(attribute) -> str:
-    return attribute[0].removeprefix("in_")
+@dataclass(frozen=True)
+class Layout(BufferArrays):
+    position: np.ndarray  # (N, 3) float32, model space (recentred)
+    normal: np.ndarray  # (N, 3) float32, smooth unit normal
+    face_normal: np.ndarray  # (N, 3) float32, face slot: meaningful at provoking vertices
+    face_centroid: np.ndarray  # (N, 3) float32, face slot
+    indices: np.ndarray  # (F, 3) uint32, rows rotated so row[PROVOKING_CORNER] is provoking
+    source_vertex: np.ndarray  # (N,) int64, the prepared-mesh vertex each one copies
+    color: np.ndarray | None = None  # (N, 3) float32 per-vertex kd, or None (no colours)
+    face_color: np.ndarray | None = None  # (N, 3) float32 face slot: the centroid's colour
+
+    kinds = ATTRIBUTES
+    has_face_slot = True
 
 
 FRAME_BLOCK = 32768  # faces per block of face-slot work: its temporaries stay in cache

@@ -65,7 +65,9 @@ def factors() -> dict[str, tuple]:
         else:
             pytest.fail(f"Specialisation.{field.name} ({field.type}): say in CHOICES which "
                         "values the parity variants give it")
-    return {**table, "general": (False, True), "face_ids": (False, True)}
+    # face_slot: whether the buffers drawn carry the face slot (docs/buffers.md)
+    return {**table, "general": (False, True), "face_ids": (False, True),
+            "face_slot": (False, True)}
 
 
 def pairs_of(row: dict) -> set:
@@ -101,9 +103,9 @@ def variants(table: dict[str, tuple]) -> list[dict]:
 
 def program(renderer: Renderer, row: dict):
     spec = Specialisation(**{k: v for k, v in row.items()
-                             if k not in ("mode", "general", "face_ids")})
+                             if k not in ("mode", "general", "face_ids", "face_slot")})
     return renderer.program_for(row["mode"], spec, general=row["general"],
-                                face_ids=row["face_ids"])
+                                face_ids=row["face_ids"], face_slot=row["face_slot"])
 
 
 def produced_uniforms() -> set[str]:

@@ -14,7 +14,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from app.errors import ShadelabError
-from app.layout import ATTRIBUTES, PROVOKING_CORNER, build_layout, vertex_format
+from app.layout import ATTRIBUTES, COLOR_ATTRIBUTES, PROVOKING_CORNER, build_layout, vertex_format
 from app.meshes import MeshData, MeshWithNormals
 
 TARGET_RATIO = 1.05  # the layout's target: vertices <= 1.05 * max(V, F) on closed meshes
@@ -211,7 +211,7 @@ def test_interleaved_follows_attributes():
         "in_position", "in_normal", "in_face_normal", "in_face_centroid", "in_color",
         "in_face_color"]
     # a mesh without colours has no colour attributes: it pays nothing for them
-    assert layout.attributes == tuple(a for a in ATTRIBUTES if a[2])
+    assert layout.attributes == tuple(a for a in ATTRIBUTES if a[0] not in COLOR_ATTRIBUTES)
     widths = [width for _, width, _ in layout.attributes]
     assert packed.dtype == np.float32 and packed.flags.c_contiguous
     assert packed.shape == (layout.vertex_count, sum(widths))
