@@ -47,6 +47,11 @@ class PreparedObject:
         return bool(np.linalg.det(self.model[:3, :3]) < 0)
 
     @property
+    def warnings(self) -> tuple[str, ...]:
+        """The mesh's warnings and what resolving the object's parts said, once each."""
+        return tuple(dict.fromkeys((*self.mesh.warnings, *self.spec.notes)))
+
+    @property
     def vertex_colors(self) -> bool:
         """Whether this object's kd is its per-vertex colours (app/scene_parts.py decides)."""
         return bool(self.spec.vertex_colors) and self.mesh.colors is not None

@@ -85,6 +85,7 @@ class SceneObject:
     vertex_colors: bool | None = None  # the part's per-vertex colours as its kd (and ka tint)
     two_sided: bool | str = False  # back faces lit with -N; TWO_SIDED_AUTO: unless closed
     winding: str = "outward"  # outward: a closed mesh wound inwards is reversed; file: as read
+    notes: tuple[str, ...] = ()  # what resolving its parts had to say (not a scene-file key)
 
 
 @dataclass(frozen=True)

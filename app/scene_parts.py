@@ -12,6 +12,7 @@ object has a tuple of part numbers and nothing left to take from the file.
 from __future__ import annotations
 
 from dataclasses import replace
+from pathlib import Path
 
 from app.errors import ShadelabError
 from app.meshes.mesh_file import MeshFile
@@ -47,11 +48,13 @@ def resolve_parts(scene: Scene, cache: MeshCache) -> Scene:
 
 
 def _resolved(obj: SceneObject, cache: MeshCache) -> list[SceneObject]:
+    """The objects `obj` becomes; what had to be said about it goes in their `notes`
+    (PreparedObject.warnings shows them with the mesh's own)."""
     file = cache.load(obj.mesh)
-    sets = _part_sets(obj, file)
+    sets, notes = _part_sets(obj, file)
     if len(sets) == 1:  # one object: its mesh must load (the error names what is wrong)
         cache.part_mesh(obj.mesh, sets[0])
-        return [_with_material(obj, file, sets[0])]
+        return [_with_material(obj, file, sets[0], notes)]
     usable, refused = [], []
     for numbers in sets:
         try:
@@ -64,31 +67,32 @@ def _resolved(obj: SceneObject, cache: MeshCache) -> list[SceneObject]:
         raise ShadelabError(f"no part can be drawn (part {refused[0][0][0]}: "
                             f"{refused[0][1]})", obj.mesh)
     if refused:
-        _note(cache, obj.mesh, usable, f"{len(refused)} of {len(sets)} parts not drawn "
-              f"(part {refused[0][0][0]}: {refused[0][1]})")
-    return [_with_material(obj, file, numbers) for numbers in usable]
+        notes.append(f"{Path(obj.mesh).name}: {len(refused)} of {len(sets)} parts not drawn "
+                     f"(part {refused[0][0][0]}: {refused[0][1]})")
+    return [_with_material(obj, file, numbers, notes) for numbers in usable]
 
 
-def _part_sets(obj: SceneObject, file: MeshFile) -> list[tuple[int, ...]]:
+def _part_sets(obj: SceneObject, file: MeshFile) -> tuple[list[tuple[int, ...]], list[str]]:
     if obj.parts == MERGED_PARTS or file.part_count == 1 and obj.parts == ALL_PARTS:
-        return [file.every_part]
+        return [file.every_part], []
     if obj.parts != ALL_PARTS:
-        return [(number,) for number in file.numbers(obj.parts)]
+        return [(number,) for number in file.numbers(obj.parts)], []
     if file.part_count <= MAX_PART_OBJECTS:
-        return [(number,) for number in file.every_part]
+        return [(number,) for number in file.every_part], []
     by_material: dict[object, list[int]] = {}
     for number in file.every_part:
         by_material.setdefault(file.part(number).material, []).append(number)
+    name = Path(obj.mesh).name
     if len(by_material) > MAX_PART_OBJECTS:
-        file.note(f"{file.part_count} parts with {len(by_material)} materials: "
-                                 "drawn as one object")
-        return [file.every_part]
-    file.note(f"{file.part_count} parts: drawn as {len(by_material)} objects, "
-                             "one per material")
-    return [tuple(numbers) for numbers in by_material.values()]
+        return [file.every_part], [f"{name}: {file.part_count} parts with "
+                                   f"{len(by_material)} materials: drawn as one object"]
+    return [tuple(numbers) for numbers in by_material.values()], [
+        f"{name}: {file.part_count} parts: drawn as {len(by_material)} objects, one per "
+        "material"]
 
 
-def _with_material(obj: SceneObject, file: MeshFile, numbers: tuple[int, ...]) -> SceneObject:
+def _with_material(obj: SceneObject, file: MeshFile, numbers: tuple[int, ...],
+                   notes: list[str]) -> SceneObject:
     parts = [file.part(n) for n in numbers]
     source = parts[0].material
     if any(part.material != source for part in parts[1:]):
@@ -101,14 +105,4 @@ def _with_material(obj: SceneObject, file: MeshFile, numbers: tuple[int, ...]) -
     if colors is None:
         colors = "kd" in obj.material_from_file and any(p.colors is not None for p in parts)
     return replace(obj, parts=numbers, material=material, material_from_file=frozenset(),
-                   vertex_colors=bool(colors))
-
-
-def _note(cache: MeshCache, spec: str, usable, text: str) -> None:
-    """A warning about the file, added to the meshes already validated from it too."""
-    cache.load(spec).note(text)
-    for numbers in usable:
-        key = (spec, numbers)
-        mesh = cache.meshes[key]
-        if text not in mesh.warnings:
-            cache.meshes[key] = replace(mesh, warnings=(*mesh.warnings, text))
+                   vertex_colors=bool(colors), notes=(*obj.notes, *notes))

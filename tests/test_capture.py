@@ -35,6 +35,8 @@ def test_png_is_gl_8bit_with_metadata_chunks(tmp_path):
     assert camera["eye"] == [0.0, 0.6, 3.4] and camera["near"] < camera["far"]
     material = json.loads(text["material"])
     assert material[0]["shininess"] == 25.0 and material[0]["mesh"].startswith("builtin:")
+    assert material[0]["lighting"] == "full" and material[0]["parts"] == [1]
+    assert material[0]["vertex_colors"] is False and material[0]["two_sided"] is False
     # the PNG holds exactly the 8-bit image GL produced
     frame = api.render(api.load(SCENE), "phong", (96, 64))
     np.testing.assert_array_equal(np.asarray(image), frame.color8)

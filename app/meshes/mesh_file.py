@@ -37,11 +37,6 @@ class MeshFile:
     def every_part(self) -> tuple[int, ...]:
         return tuple(range(1, len(self.raw.parts) + 1))
 
-    def note(self, text: str) -> None:
-        """A warning about the file (once, however often it is said)."""
-        if text not in self.raw.warnings:
-            self.raw.warnings.append(text)
-
     def summaries(self) -> tuple[PartSummary, ...]:
         return () if self.builtin else part_summaries(self.raw)
 

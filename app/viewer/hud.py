@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from app.shading import MODES, SPECULAR_MODEL_TABLE
+from app.viewer.parts import warning_line
 
 
 def listed(values, unit: str = "") -> str:
@@ -31,7 +32,7 @@ def hud_lines(core) -> list[str]:
     if state.wireframe:
         shown.append("wireframe")
     render = prepared.scene.render
-    shown.append("two-sided" if render.two_sided else "one-sided")
+    shown.append(sides_text(prepared))
     shown.append(f"specular {SPECULAR_MODEL_TABLE[render.specular_model].label} "
                  f"({render.specular})")
     if core.culled:
@@ -40,6 +41,7 @@ def hud_lines(core) -> list[str]:
         shown.append("lights orbiting" + (" (paused)" if state.paused else ""))
     alpha = listed(obj.spec.material.shininess for obj in prepared.objects)
     renderer = core.renderer_string.split(" (")[0]
+    warning = warning_line(prepared)
     return [
         mode_line,
         " | ".join(shown),
@@ -48,5 +50,14 @@ def hud_lines(core) -> list[str]:
         f"{prepared.vertex_count(state.mode):,} vertices drawn | "
         f"crease {listed(state.crease_angles, '°')} | normals {listed(state.normals)} | "
         f"shininess {alpha}",
+        *([warning] if warning else []),
         "H: help   F1: panel   S: screenshot   Esc: quit",
     ]
+
+
+def sides_text(prepared) -> str:
+    """Which objects are lit two-sided: the scene's option, or each object's own."""
+    count = sum(obj.two_sided for obj in prepared.objects)
+    if prepared.scene.render.two_sided or count == len(prepared.objects):
+        return "two-sided"
+    return "one-sided" if count == 0 else f"two-sided: {count} of {len(prepared.objects)} objects"

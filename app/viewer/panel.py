@@ -1,5 +1,5 @@
-"""The imgui parameter panel (F1): mode, material, lights, normals, crease angle, specular
-model and form.
+"""The imgui parameter panel (F1): mode, the object or part edited, its material (lighting
+kind, vertex colours), lights, normals, crease angle, specular model and form.
 
 Every edit goes through the ViewerState's edit methods and the core's handle(), exactly like
 a key press. Edits that redo a mesh's normals and layout (crease angle, normal weighting) are
@@ -8,11 +8,9 @@ applied when the widget is released, not on every frame of a drag.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from imgui_bundle import imgui
 
-from app.scene import NORMAL_SOURCES
+from app.scene import LIGHTING_KINDS, NORMAL_SOURCES
 from app.shading import (
     MODE_NAMES,
     MODES,
@@ -21,6 +19,7 @@ from app.shading import (
     SPECULAR_MODELS,
     TERM_VIEWS,
 )
+from app.viewer.parts import object_label
 
 PANEL_WIDTH = 340
 SHININESS_RANGE = (0.0, 2000.0)
@@ -43,7 +42,7 @@ class Panel:
                                   imgui.WindowFlags_.no_saved_settings)
         if expanded:
             self._display(core)
-            index = self._object(core.state)
+            index = self._object(core)
             self._material(core, index)
             self._mesh(core, index)
             self._lights(core)
@@ -90,24 +89,41 @@ class Panel:
         if not imgui.collapsing_header("material", imgui.TreeNodeFlags_.default_open):
             return
         material = state.scene.objects[index].material
+        prepared = core.prepared.objects[index]
+        colored = prepared.vertex_colors
         for key in ("ka", "kd", "ks"):
+            if key == "kd" and colored:  # kd is the part's vertex colours
+                imgui.text_unformatted("kd: the vertex colours")
+                imgui.same_line()
+                if imgui.small_button("one kd instead"):
+                    core.handle(state.set_material(index, kd=material.kd))
+                continue
             changed, value = imgui.color_edit3(key, list(getattr(material, key)),
                                                imgui.ColorEditFlags_.float)
             if changed:
                 core.handle(state.set_material(index, **{key: value}))
+        if not colored and prepared.mesh.colors is not None:
+            if imgui.small_button("use the vertex colours as kd"):
+                core.handle(state.set_vertex_colors(index, True))
         changed, alpha = imgui.slider_float("shininess", material.shininess,
                                             *SHININESS_RANGE, "%.1f",
                                             imgui.SliderFlags_.logarithmic)
         if changed:
             core.handle(state.set_material(index, shininess=alpha))
+        changed, kind = imgui.combo("lighting", LIGHTING_KINDS.index(material.lighting),
+                                    list(LIGHTING_KINDS))
+        if changed:
+            core.handle(state.set_material(index, lighting=LIGHTING_KINDS[kind]))
 
-    def _object(self, state) -> int:
-        """Which object the material and mesh sections edit (a choice only when several)."""
-        objects = state.scene.objects
+    def _object(self, core) -> int:
+        """Which object (a file's part) the material and mesh sections edit (a choice only
+        when there are several)."""
+        objects = core.prepared.objects
         self.object_index = min(self.object_index, len(objects) - 1)
         if len(objects) > 1:
-            names = [f"{i + 1}: {_short(obj.mesh)}" for i, obj in enumerate(objects)]
-            changed, self.object_index = imgui.combo("object", self.object_index, names)
+            names = [object_label(obj, i) for i, obj in enumerate(objects)]
+            changed, self.object_index = imgui.combo("object / part", self.object_index,
+                                                     names)
             if changed:
                 self.crease_angle = None
         return self.object_index
@@ -166,9 +182,3 @@ class Panel:
             imgui.same_line()
         imgui.new_line()
 
-
-def _short(spec: str) -> str:
-    """'builtin:icosphere?subdivisions=1' -> 'icosphere', '/a/b/bunny.ply' -> 'bunny.ply'."""
-    if spec.startswith("builtin:"):
-        return spec[len("builtin:"):].split("?")[0]
-    return Path(spec).name

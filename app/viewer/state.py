@@ -16,7 +16,7 @@ import numpy as np
 
 from app.limits import MAX_SHININESS
 from app.prepared import MeshCache, PreparedScene, object_parts, prepare_scene
-from app.scene import NORMAL_SOURCES, Light, Material, Scene, SceneObject
+from app.scene import LIGHTING_KINDS, NORMAL_SOURCES, Light, Material, Scene, SceneObject
 from app.shading import MODE_NAMES, SPECULAR_FORMS, SPECULAR_MODELS, TERM_VIEWS
 
 SHININESS_STEP = 1.25  # + and - multiply or divide by this
@@ -171,13 +171,26 @@ class ViewerState:
         return Effect.SCENE
 
     def set_material(self, index: int, **fields) -> Effect:
-        """Edit one object's material (ka, kd, ks as RGB triples, shininess), clamped to the
-        ranges a scene file accepts."""
-        clean = {key: (float(min(MAX_SHININESS, max(0.0, value))) if key == "shininess"
-                       else tuple(max(0.0, float(c)) for c in value))
-                 for key, value in fields.items()}
-        self._edit_objects(index, lambda obj: replace(obj, material=replace(obj.material,
-                                                                            **clean)))
+        """Edit one object's material (ka, kd, ks as RGB triples, shininess, lighting), clamped
+        to the ranges a scene file accepts. A kd replaces the part's vertex colours."""
+        clean = {}
+        for key, value in fields.items():
+            if key == "shininess":
+                clean[key] = float(min(MAX_SHININESS, max(0.0, value)))
+            elif key == "lighting":
+                if value not in LIGHTING_KINDS:
+                    raise ValueError(f"unknown lighting {value!r}")
+                clean[key] = value
+            else:
+                clean[key] = tuple(max(0.0, float(c)) for c in value)
+        colors = {"vertex_colors": False} if "kd" in clean else {}
+        self._edit_objects(index, lambda obj: replace(
+            obj, material=replace(obj.material, **clean), **colors))
+        return Effect.SCENE
+
+    def set_vertex_colors(self, index: int, value: bool) -> Effect:
+        """Whether object `index` draws its part's vertex colours as kd (where it has them)."""
+        self._edit_objects(index, lambda obj: replace(obj, vertex_colors=bool(value)))
         return Effect.SCENE
 
     def set_light(self, index: int, **fields) -> Effect:

@@ -46,6 +46,7 @@ from app.shading import MODE_NAMES
 from app.tolerance import CLIPPED_EDGE_MISMATCHES, DEPTH_TIE
 from app.uniforms import frame_uniforms
 from tests.helpers import array_scene, directional, mesh_with_normals, point
+from tests.material_files import painted_obj, painted_ply, three_materials_obj
 from tests.paths import REPO, SHARED_MESHES
 from tests.reference.raster_helpers import within_one_pixel_of_boundary
 
@@ -365,6 +366,40 @@ def test_several_objects_face_offsets_match(egl_ctx, gl_engine, mode):
     assert owners == {0, 1, 2} and stats.agreeing > 1000
 
 
+# ---------------------------------------------------------------------------- materials
+
+def _file_scene(tmp_path, make):
+    """The fitted scene of a file a test writes (tests/material_files.py)."""
+    path = make(tmp_path)
+    return api.prepare(api.load(path[0] if isinstance(path, tuple) else path))
+
+
+@pytest.mark.parametrize("mode", MODE_NAMES)
+def test_parts_with_their_own_materials_match(egl_ctx, gl_engine, tmp_path, mode):
+    """Four parts, four programs: every term (red), no specular (green, illum 1), unlit
+    (blue, illum 0) and the neutral grey lit two-sided (the open floor)."""
+    prepared = _file_scene(tmp_path, three_materials_obj)
+    specs = [o.specialisation for o in frame_uniforms(prepared).objects]
+    assert len(set(specs)) == 4 and [s.unlit for s in specs] == [False, False, False, True]
+    stats = check_pipeline(gl_engine, prepared, mode, (256, 160))
+    _, gl, _ = render_both(gl_engine, prepared, mode, (256, 160))
+    owners = {_triangle(prepared, int(i))[0] for i in np.unique(gl.face[gl.face >= 0])}
+    assert owners == {0, 1, 2, 3} and stats.agreeing > 4000
+    assert stats.face_mismatch == 0  # face ids equal on every pixel
+
+
+@pytest.mark.parametrize("mode", MODE_NAMES)
+@pytest.mark.parametrize("make", [painted_ply, painted_obj], ids=["ply", "obj-with-seams"])
+def test_vertex_coloured_meshes_match(egl_ctx, gl_engine, tmp_path, make, mode):
+    prepared = _file_scene(tmp_path, make)
+    (obj,) = prepared.objects
+    assert obj.vertex_colors and frame_uniforms(prepared).objects[0].specialisation.vertex_colors
+    if make is painted_obj:
+        assert obj.mesh.colour_splits > 0  # the seam's vertices, one per colour
+    stats = check_pipeline(gl_engine, prepared, mode, (192, 192))
+    assert stats.face_mismatch == 0 and stats.agreeing > 10000
+
+
 # ---------------------------------------------------------------------------- negative controls
 
 class _MirrorBlindReference(ReferenceEngine):
@@ -382,6 +417,35 @@ class _ShiftedLightReference(ReferenceEngine):
         values = dict(uniforms.values)
         values["u_point_position_view"] = values["u_point_position_view"] * np.float32(1.001)
         return super().render(prepared, replace(uniforms, values=values), mode)
+
+
+class _ColourBlindReference(ReferenceEngine):
+    """A reference that draws every object with its material's kd, ignoring vertex colours."""
+
+    def render(self, prepared, uniforms, mode):
+        objects = tuple(replace(o, specialisation=replace(o.specialisation,
+                                                          vertex_colors=False))
+                        for o in uniforms.objects)
+        return super().render(prepared, replace(uniforms, objects=objects), mode)
+
+
+class _LitUnlitReference(ReferenceEngine):
+    """A reference that lights the unlit parts."""
+
+    def render(self, prepared, uniforms, mode):
+        objects = tuple(replace(o, specialisation=replace(o.specialisation, unlit=False))
+                        if o.specialisation.unlit else o for o in uniforms.objects)
+        return super().render(prepared, replace(uniforms, objects=objects), mode)
+
+
+@pytest.mark.parametrize("mode", MODE_NAMES)
+def test_a_reference_blind_to_colours_or_unlit_parts_fails(egl_ctx, gl_engine, tmp_path, mode):
+    with pytest.raises(AssertionError, match="beyond the colour tolerance|8-bit"):
+        check_pipeline(gl_engine, _file_scene(tmp_path, painted_ply), mode, (192, 192),
+                       reference=_ColourBlindReference())
+    with pytest.raises(AssertionError, match="beyond the colour tolerance|8-bit"):
+        check_pipeline(gl_engine, _file_scene(tmp_path, three_materials_obj), mode,
+                       (256, 160), reference=_LitUnlitReference())
 
 
 @pytest.mark.parametrize("mode", MODE_NAMES)

@@ -43,3 +43,17 @@ def test_the_viewer_runs_headless_and_exits_cleanly(tmp_path):
     assert result.returncode == 0, result.stderr
     assert "Traceback" not in result.stderr
     assert not (tmp_path / "imgui.ini").exists()  # nothing left in the user's folder
+
+
+def test_the_viewer_shows_a_file_of_parts_and_vertex_colours_headless(tmp_path):
+    """The panel's part choice and material section (vertex colours, lighting kinds) drawn
+    through imgui for a few frames, on a file of parts with materials and a coloured mesh."""
+    from tests.material_files import painted_ply, three_materials_obj
+
+    for path in (three_materials_obj(tmp_path), painted_ply(tmp_path)[0]):
+        code = ("from app.viewer.window import run_viewer\n"
+                f"raise SystemExit(run_viewer({str(path)!r}, window='headless', "
+                "size=(96, 64), frames=3, screenshot_dir='shots'))\n")
+        result = _python(code, tmp_path)
+        assert result.returncode == 0, result.stderr
+        assert "Traceback" not in result.stderr

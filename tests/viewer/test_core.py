@@ -248,6 +248,30 @@ def test_hud_says_mode_timing_source_triangles_and_vertices(core):
     assert core.timer.median_ms > 0
 
 
+def test_a_file_of_parts_shows_each_part_and_its_warnings(egl_ctx, tmp_path):
+    """Each part an object (lit two-sided only where it is open), the mesh warnings on the
+    HUD, and an edit of one part's material changes that part only."""
+    from tests.material_files import three_materials_obj
+
+    viewer = ViewerCore(egl_ctx, screenshot_dir=tmp_path / "shots")
+    try:
+        viewer.open(three_materials_obj(tmp_path))
+        viewer.resize(SIZE)
+        assert viewer.frame(0.0)
+        lines = hud_lines(viewer)
+        assert "two-sided: 1 of 4 objects" in lines[1]  # the floor is open
+        assert "warning: three.mtl: ignored (outside the Phong model): Ke" in lines
+        before = viewer.image()
+        viewer.handle(viewer.state.set_material(3, lighting="full"))  # blue was unlit
+        assert viewer.frame(0.0)
+        assert viewer.prepared.objects[3].spec.material.lighting == "full"
+        assert [obj.spec.material.lighting for obj in viewer.prepared.objects[:3]] == [
+            "full", "full", "ambient+diffuse"]
+        assert np.count_nonzero(viewer.image() != before) > 0
+    finally:
+        viewer.release()
+
+
 def test_light_orbit_moves_the_highlight_and_pause_stops_it(core):
     core.act("mode:phong")
     core.frame(0.0)

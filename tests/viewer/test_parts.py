@@ -131,3 +131,19 @@ def test_hud_text():
     assert "20.0 ms" in line and "50 fps" in line and "wall clock" in line
     assert "GPU timer" in frame_time_line(2.0, "GPU timer", "NVIDIA")
     assert "measuring" in frame_time_line(None, "wall clock", "llvmpipe")
+
+
+def test_objects_are_named_by_their_parts_and_the_hud_says_the_mesh_warnings(tmp_path):
+    from app import api
+    from app.viewer.parts import object_label, scene_warnings, warning_line
+    from tests.material_files import three_materials_obj
+
+    prepared = api.prepare(api.load(three_materials_obj(tmp_path)))
+    labels = [object_label(obj, i) for i, obj in enumerate(prepared.objects)]
+    assert labels == ["1: three.obj: floor", "2: three.obj: red", "3: three.obj: green",
+                      "4: three.obj: blue"]
+    assert scene_warnings(prepared) == ["three.mtl: ignored (outside the Phong model): Ke"]
+    assert warning_line(prepared) == "warning: three.mtl: ignored (outside the Phong model): Ke"
+    single = api.prepare(api.load("builtin:cube"))
+    assert object_label(single.objects[0], 0) == "1: cube"
+    assert warning_line(single) is None

@@ -227,3 +227,19 @@ def test_shininess_math_is_a_factor_of_1_25():
         s.apply("shininess_down")
     assert s.scene.objects[0].material.shininess == pytest.approx(64.0 / 1.25 ** 3)
     assert math.isfinite(s.scene.objects[0].material.shininess)
+
+
+def test_panel_material_edits_take_a_lighting_kind_and_kd_replaces_vertex_colours():
+    s = state()
+    s.scene = Scene(camera=s.scene.camera, objects=tuple(
+        SceneObject(mesh=CUBE, vertex_colors=True) for _ in range(2)))
+    assert s.set_material(1, lighting="unlit") == Effect.SCENE
+    assert [obj.material.lighting for obj in s.scene.objects] == ["full", "unlit"]
+    with pytest.raises(ValueError, match="lighting"):
+        s.set_material(0, lighting="glowing")
+    s.set_material(0, ks=(0.1, 0.2, 0.3))
+    assert s.scene.objects[0].vertex_colors  # other keys leave the colours
+    s.set_material(0, kd=(0.5, 0.5, 0.5))
+    assert [obj.vertex_colors for obj in s.scene.objects] == [False, True]
+    assert s.set_vertex_colors(0, True) == Effect.SCENE
+    assert s.scene.objects[0].vertex_colors
