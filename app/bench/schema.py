@@ -38,8 +38,10 @@ def results_schema() -> dict:
     defs = schema["$defs"]
     defs["mode"]["enum"] = list(MODE_NAMES)
     defs["per_mode"].update(_object_of({mode: {"$ref": "#/$defs/choice"} for mode in CLASSIC}))
-    number = {"type": "number", "minimum": 0}
-    defs["per_profile"].update(_object_of({"truth": number, **dict.fromkeys(CLASSIC, number)}))
+    response = {"$ref": "#/$defs/response"}
+    defs["per_profile"].update(_object_of({"truth": response,
+                                           **dict.fromkeys(CLASSIC, response)}))
+    defs["per_method"].update(_object_of(dict.fromkeys(CLASSIC, response)))
     return schema
 
 
