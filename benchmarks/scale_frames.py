@@ -9,6 +9,11 @@ through GLEngine.draw into the lean 8-bit target that PNG capture uses. Every fr
 model about y by the floor's frame_angle(i), and the variants take turns frame by frame (the
 order rotates), so load drift hits all of them alike. One frame = draw, ctx.finish(), read the
 image back. Prints one line: FRAMES {json} with every frame time per variant.
+
+--colors adds each method on the same mesh with per-vertex colours (kd per vertex: the
+colour attributes and the VERTEX_COLORS programs; docs/model.md#vertex-colours), taking turns
+with the others: what colours cost per frame, and (against the plain rows) that a mesh without
+them pays nothing.
 """
 
 from __future__ import annotations
@@ -62,6 +67,19 @@ def turned(prepared: PreparedScene, rotation: np.ndarray) -> PreparedScene:
     return replace(prepared, objects=objects)
 
 
+def coloured(prepared: PreparedScene) -> PreparedScene:
+    """The same scene with a colour per vertex (from the position) used as kd."""
+    from app.layout.per_mode import MeshLayouts
+
+    objects = []
+    for obj in prepared.objects:
+        unit = obj.mesh.positions / np.linalg.norm(obj.mesh.positions, axis=1, keepdims=True)
+        mesh = replace(obj.mesh, colors=0.1 + 0.8 * (unit * 0.5 + 0.5))
+        objects.append(replace(obj, mesh=mesh, layouts=MeshLayouts(mesh),
+                               spec=replace(obj.spec, vertex_colors=True)))
+    return replace(prepared, objects=tuple(objects))
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("mesh")
@@ -69,6 +87,8 @@ def main() -> int:
     parser.add_argument("--frames", type=int, default=20)
     parser.add_argument("--warmup", type=int, default=5)
     parser.add_argument("--modes", nargs="+", default=list(MODE_NAMES))
+    parser.add_argument("--colors", action="store_true",
+                        help="also each method with per-vertex colours on the same mesh")
     args = parser.parse_args()
     floor_path = Path(args.floor)
     fm = import_floor(floor_path)
@@ -86,7 +106,7 @@ def main() -> int:
         floor.set_model(common.rot_y(common.frame_angle(i)))
         return lambda: floor.draw(), lambda: floor.read(components=4)
 
-    def shadelab_frame(mode):
+    def shadelab_frame(mode, prepared=prepared):
         def setup(i):
             scene = turned(prepared, common.rot_y(common.frame_angle(i)))
             uniforms = frame_uniforms(scene)  # outside the clock, like the floor's set_model
@@ -98,6 +118,10 @@ def main() -> int:
         return setup
 
     variants = {"floor": floor_frame, **{m: shadelab_frame(m) for m in args.modes}}
+    if args.colors:
+        painted = coloured(prepared)
+        variants.update({f"{m} (vertex colours)": shadelab_frame(m, painted)
+                         for m in args.modes})
     names = list(variants)
     times = {name: {"frame": [], "draw": [], "read": []} for name in names}
     for i in range(args.warmup + args.frames):
