@@ -107,3 +107,34 @@ def painted_obj(folder, name="painted.obj"):
     path = folder / name
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def materials_gltf(folder, name="materials.gltf"):
+    """A glTF of three primitives (spheres) with a metallic-roughness material, an unlit one
+    and a white dielectric whose COLOR_0 (linear) paints it; through tests/meshes' builder."""
+    from tests.meshes.gltf_builder import GltfBuilder
+
+    builder = GltfBuilder()
+    positions, faces = builtin_arrays(SPHERE)
+    primitives = []
+    materials = [
+        {"name": "gold", "pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.7, 0.3, 1.0],
+                                                  "metallicFactor": 0.5,
+                                                  "roughnessFactor": 0.4}},
+        {"name": "flat", "extensions": {"KHR_materials_unlit": {}},
+         "pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.4, 0.8, 1.0]}},
+        {"name": "painted", "pbrMetallicRoughness": {"metallicFactor": 0.0,
+                                                     "roughnessFactor": 0.6}},
+    ]
+    for i, properties in enumerate(materials):
+        placed = positions * 0.45 + [i - 1.0, 0.0, 0.0]
+        primitive = builder.primitive(placed.astype(np.float32),
+                                      faces.astype(np.uint16).ravel(),
+                                      material=builder.material(**properties))
+        if properties["name"] == "painted":
+            primitive["attributes"]["COLOR_0"] = builder.accessor(
+                (sphere_colors(positions) ** 2.2).astype(np.float32))  # linear
+        primitives.append(primitive)
+    builder.json.setdefault("extensionsUsed", []).append("KHR_materials_unlit")
+    builder.node(builder.mesh(*primitives))
+    return builder.write_gltf(folder / name)

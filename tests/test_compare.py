@@ -69,6 +69,21 @@ def test_out_writes_one_heat_map_per_mode(tmp_path):
         assert len(np.unique(image.reshape(-1, 3), axis=0)) > 2  # background plus errors
 
 
+@pytest.mark.parametrize("make", ["three_materials_obj", "materials_gltf", "painted_obj"])
+def test_compare_passes_on_files_with_materials_and_vertex_colours(tmp_path, make):
+    """`shadelab compare` as a user runs it: every method agrees, face ids equal."""
+    import tests.material_files as files
+
+    path = getattr(files, make)(tmp_path)
+    result = run_cli("compare", path, "--size", "160x120", "--json")
+    assert result.returncode == 0, result.stdout + result.stderr
+    report = json.loads(result.stdout)
+    assert report["ok"] is True
+    assert [r["mode"] for r in report["results"]] == list(MODE_NAMES)
+    assert all(r["failures"] == [] and r["face_mismatch"] == 0 and r["covered"] > 1000
+               for r in report["results"])
+
+
 def test_the_specular_model_option_is_compared_too():
     result = run_cli("compare", SPHERE, "--size", "96x64", "--mode", "phong",
                      "--specular-model", "blinn", "--json")

@@ -14,12 +14,22 @@ from app import api
 from app.errors import ShadelabError
 from app.fitted_scene import NEUTRAL
 from app.loading import load
+from app.meshes.builtins import builtin_arrays
 from app.prepared import MeshCache, prepare_scene
 from app.scene import Material
 from app.scene_file import load_scene
 from app.scene_parts import MAX_PART_OBJECTS, resolve_parts
 from app.uniforms import frame_uniforms
-from tests.material_files import BLUE_KD, GREEN_KD, RED_KD, painted_ply, three_materials_obj
+from tests.material_files import (
+    BLUE_KD,
+    GREEN_KD,
+    RED_KD,
+    SPHERE,
+    materials_gltf,
+    painted_ply,
+    sphere_colors,
+    three_materials_obj,
+)
 
 
 def scene_file(folder, objects: str):
@@ -225,3 +235,32 @@ def test_a_part_that_cannot_be_drawn_is_left_out_and_said(tmp_path):
     assert [obj.spec.parts for obj in prepared.objects] == [(1,)]
     assert any("1 of 2 parts not drawn (part 2: all 1 triangles have zero area" in w
                for w in prepared.objects[0].warnings)
+
+
+def test_gltf_materials_end_to_end(tmp_path):
+    """Each primitive an object with its mapped material (docs/materials.md: metallic-
+    roughness, KHR_materials_unlit, COLOR_0 as kd), and the terms its program compiles."""
+    from app.meshes.gltf.materials import displayed, shininess_from_roughness
+
+    scene = load(materials_gltf(tmp_path), MeshCache())
+    gold, unlit, painted = scene.objects
+    base = displayed([1.0, 0.7, 0.3])
+    np.testing.assert_allclose(gold.material.kd, base * 0.5, atol=1e-12)
+    np.testing.assert_allclose(gold.material.ks, 0.04 * 0.5 + base * 0.5, atol=1e-12)
+    assert gold.material.shininess == pytest.approx(shininess_from_roughness(0.4))
+    np.testing.assert_allclose(gold.material.ka, np.minimum(1, base * 0.5 + 0.02 + base * 0.5),
+                               atol=1e-12)
+    assert unlit.material.lighting == "unlit"
+    np.testing.assert_allclose(unlit.material.kd, displayed([0.2, 0.4, 0.8]), atol=1e-12)
+    assert painted.vertex_colors and not gold.vertex_colors
+    prepared = api.prepare(scene)
+    gold_spec, unlit_spec, painted_spec = specialisations(prepared)
+    assert gold_spec.specular and not gold_spec.unlit and not gold_spec.vertex_colors
+    assert unlit_spec.unlit and not (unlit_spec.ambient or unlit_spec.diffuse
+                                     or unlit_spec.specular)
+    assert painted_spec.vertex_colors and painted_spec.specular
+    # COLOR_0 is linear: the part's kd is its sRGB-encoded (displayed) value, times (1 - m)
+    positions, _ = builtin_arrays(SPHERE)
+    expected = displayed((sphere_colors(positions) ** 2.2).astype(np.float32))
+    np.testing.assert_allclose(np.sort(prepared.objects[2].mesh.colors, axis=0),
+                               np.sort(expected, axis=0), atol=1e-6)

@@ -111,28 +111,28 @@ def _faces(values, vertex_count: int, name: str) -> np.ndarray:
     return faces.astype(np.int64)
 
 
-def _file_normals(values, shape, warnings: list[str]) -> np.ndarray | None:
+def _per_vertex(values, shape, what: str, warnings: list[str]) -> np.ndarray | None:
+    """(V, 3) float64 values given per vertex, or None (with a warning if they are not)."""
     if values is None:
         return None
-    normals = np.asarray(values)
-    if normals.shape != shape or normals.dtype.kind not in "iuf":
-        warnings.append(f"ignored file normals of shape {normals.shape} "
+    array = np.asarray(values)
+    if array.shape != shape or array.dtype.kind not in "iuf":
+        warnings.append(f"ignored {what} of shape {array.shape} "
                         f"(expected one per vertex, {shape})")
         return None
-    return normals.astype(np.float64)
+    return array.astype(np.float64)
+
+
+def _file_normals(values, shape, warnings: list[str]) -> np.ndarray | None:
+    return _per_vertex(values, shape, "file normals", warnings)
 
 
 def _colors(values, shape, warnings: list[str]) -> np.ndarray | None:
     """Per-vertex colours in [0, 1], one per vertex (the readers bring them to that range);
     anything else is not used, with a warning."""
-    if values is None:
+    colors = _per_vertex(values, shape, "vertex colours", warnings)
+    if colors is None:
         return None
-    colors = np.asarray(values)
-    if colors.shape != shape or colors.dtype.kind not in "iuf":
-        warnings.append(f"ignored vertex colours of shape {colors.shape} "
-                        f"(expected one per vertex, {shape})")
-        return None
-    colors = colors.astype(np.float64)
     with np.errstate(invalid="ignore"):
         usable = bool(np.isfinite(colors).all() and (colors >= 0).all() and (colors <= 1).all())
     if not usable:

@@ -21,9 +21,10 @@ BASE = {
               {"kind": "directional", "direction": [-1.0, 0.5, 0.3]}],
     "object": [{"mesh": "builtin:icosphere?subdivisions=2", "translate": [0.0, 0.0, 0.0],
                 "rotate": [0.0, 20.0, 0.0], "scale": 1.0, "normals": "angle",
-                "crease_angle": 30.0,
+                "crease_angle": 30.0, "parts": "all", "two_sided": "auto",
+                "winding": "outward",
                 "material": {"ka": [0.1, 0.1, 0.1], "kd": [0.6, 0.5, 0.4],
-                             "ks": [0.5, 0.5, 0.5], "shininess": 32.0}}],
+                             "ks": [0.5, 0.5, 0.5], "shininess": 32.0, "lighting": "full"}}],
 }
 
 TINY_OBJ = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"

@@ -46,7 +46,7 @@ from app.shading import MODE_NAMES
 from app.tolerance import CLIPPED_EDGE_MISMATCHES, DEPTH_TIE
 from app.uniforms import frame_uniforms
 from tests.helpers import array_scene, directional, mesh_with_normals, point
-from tests.material_files import painted_obj, painted_ply, three_materials_obj
+from tests.material_files import materials_gltf, painted_obj, painted_ply, three_materials_obj
 from tests.paths import REPO, SHARED_MESHES
 from tests.reference.raster_helpers import within_one_pixel_of_boundary
 
@@ -375,16 +375,18 @@ def _file_scene(tmp_path, make):
 
 
 @pytest.mark.parametrize("mode", MODE_NAMES)
-def test_parts_with_their_own_materials_match(egl_ctx, gl_engine, tmp_path, mode):
-    """Four parts, four programs: every term (red), no specular (green, illum 1), unlit
-    (blue, illum 0) and the neutral grey lit two-sided (the open floor)."""
-    prepared = _file_scene(tmp_path, three_materials_obj)
+@pytest.mark.parametrize("make", [three_materials_obj, materials_gltf], ids=["obj", "gltf"])
+def test_parts_with_their_own_materials_match(egl_ctx, gl_engine, tmp_path, make, mode):
+    """One program per part. The OBJ: every term (red), no specular (green, illum 1), unlit
+    (blue, illum 0) and the neutral grey lit two-sided (the open floor); the glTF:
+    metallic-roughness, KHR_materials_unlit, COLOR_0 with every term."""
+    prepared = _file_scene(tmp_path, make)
     specs = [o.specialisation for o in frame_uniforms(prepared).objects]
-    assert len(set(specs)) == 4 and [s.unlit for s in specs] == [False, False, False, True]
+    assert len(set(specs)) == len(specs) and any(s.unlit for s in specs)
     stats = check_pipeline(gl_engine, prepared, mode, (256, 160))
     _, gl, _ = render_both(gl_engine, prepared, mode, (256, 160))
     owners = {_triangle(prepared, int(i))[0] for i in np.unique(gl.face[gl.face >= 0])}
-    assert owners == {0, 1, 2, 3} and stats.agreeing > 4000
+    assert owners == set(range(len(prepared.objects))) and stats.agreeing > 4000
     assert stats.face_mismatch == 0  # face ids equal on every pixel
 
 
