@@ -127,3 +127,49 @@ def test_each_specular_form_has_its_own_define_value():
     values = [Specialisation(specular_form=form).defines()["SPECULAR_FORM"]
               for form in SPECULAR_FORMS]
     assert values == list(SPECULAR_FORM_IDS.values()) and len(set(values)) == len(values)
+
+
+def prepared_like(material, vertex_colors=False, two_sided=False):
+    """What specialise_object reads of a prepared object."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(spec=SceneObject(mesh="builtin:cube", material=material),
+                           vertex_colors=vertex_colors, two_sided=two_sided)
+
+
+@pytest.mark.parametrize(("lighting", "terms", "unlit"), [
+    ("full", (True, True, True), False),
+    ("ambient+diffuse", (True, True, False), False),
+    ("unlit", (False, False, False), True),
+])
+def test_each_object_compiles_the_terms_its_lighting_kind_has(lighting, terms, unlit):
+    from app.shading import specialise_object
+
+    spec = specialise_object(scene(POINT), prepared_like(Material(lighting=lighting)))
+    assert (spec.ambient, spec.diffuse, spec.specular, spec.unlit) == (*terms, unlit)
+    assert spec.defines()["UNLIT"] == int(unlit)
+
+
+def test_an_unlit_object_shows_in_the_full_term_view_only_and_normals_win():
+    from app.shading import specialise_object
+
+    obj = prepared_like(Material(lighting="unlit"), vertex_colors=True)
+    assert specialise_object(scene(POINT), obj).vertex_colors
+    for view in TERM_VIEWS:
+        spec = specialise_object(scene(POINT), obj, term_view=view)
+        assert spec.unlit == (view == "full") and not (spec.ambient or spec.diffuse)
+    normals = specialise_object(scene(POINT), obj, show_normals=True)
+    assert normals.show_normals and not normals.unlit and not normals.vertex_colors
+
+
+def test_vertex_colours_and_two_sidedness_are_the_objects_own():
+    from app.shading import specialise_object
+
+    black = Material(kd=(0.0, 0.0, 0.0))
+    coloured = specialise_object(scene(POINT), prepared_like(black, vertex_colors=True))
+    assert coloured.vertex_colors and coloured.diffuse  # kd is the colours, not the material's
+    plain = specialise_object(scene(POINT), prepared_like(black))
+    assert not plain.vertex_colors and not plain.diffuse
+    assert specialise_object(scene(POINT), prepared_like(Material(), two_sided=True)).two_sided
+    assert specialise_object(scene(POINT, two_sided=True), prepared_like(Material())).two_sided
+    assert not specialise_object(scene(POINT), prepared_like(Material())).two_sided

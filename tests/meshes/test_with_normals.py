@@ -255,3 +255,100 @@ def test_watertightness():
     assert not with_normals(load_mesh("builtin:plane")).watertight
     positions, faces = random_mesh(0)
     assert not with_normals(mesh_from_arrays(positions, faces)).watertight
+
+
+# --- winding: closed meshes wound inwards (app/meshes/orientation.py) -----------------------
+
+def _cube(reverse=False, normals=None, winding="outward"):
+    from app.meshes.builtins import builtin_arrays
+
+    positions, faces = builtin_arrays("builtin:cube?size=2")
+    if reverse:
+        faces = faces[:, ::-1]
+    return with_normals(mesh_from_arrays(positions, faces, normals), winding=winding)
+
+
+def _volume(mesh):
+    from app.meshes.orientation import signed_volume
+
+    return signed_volume(mesh.positions, mesh.faces)
+
+
+def test_a_closed_mesh_wound_inwards_is_reversed_and_says_so():
+    outward, inward = _cube(), _cube(reverse=True)
+    assert outward.closed and not outward.winding_reversed
+    assert outward.signed_volume == pytest.approx(8.0) and _volume(outward) > 0
+    assert inward.closed and inward.winding_reversed
+    assert inward.signed_volume == pytest.approx(-8.0)  # as read
+    assert _volume(inward) == pytest.approx(8.0)  # as drawn: outwards
+    assert any("closed and wound inwards (signed volume -8)" in w for w in inward.warnings)
+    np.testing.assert_allclose(inward.normals, outward.normals[_matching(inward, outward)])
+    kept = _cube(reverse=True, winding="file")
+    assert kept.closed and not kept.winding_reversed and _volume(kept) < 0
+
+
+def _matching(a, b):
+    """For each vertex of a, the vertex of b at the same position with the nearest normal."""
+    d = np.linalg.norm(a.positions[:, None] - b.positions[None], axis=2)
+    n = np.einsum("ik,jk->ij", a.normals, b.normals)
+    return np.argmax(np.where(d < 1e-9, n, -np.inf), axis=1)
+
+
+def test_file_normals_turn_with_the_winding_only_where_they_followed_it():
+    from app.meshes.builtins import builtin_arrays
+
+    positions, faces = builtin_arrays("builtin:cube?size=2")
+    out = positions / np.linalg.norm(positions, axis=1, keepdims=True)
+    followed = _cube(reverse=True, normals=-out)  # inward faces, inward normals
+    assert followed.winding_reversed and followed.normal_source == "file"
+    assert (np.einsum("ij,ij->i", followed.normals, followed.positions) > 0).all()
+    outward = _cube(reverse=True, normals=out)  # inward faces, normals already outward
+    assert outward.winding_reversed
+    assert (np.einsum("ij,ij->i", outward.normals, outward.positions) > 0).all()
+
+
+def test_open_or_inconsistently_wound_meshes_are_not_closed_and_kept():
+    from app.meshes.builtins import builtin_arrays
+
+    plane = with_normals(load_mesh("builtin:plane?divisions=3"))
+    assert not plane.closed and not plane.winding_reversed and plane.signed_volume == 0.0
+    positions, faces = builtin_arrays("builtin:cube")
+    faces = faces.copy()
+    faces[0] = faces[0, ::-1]  # one face the other way: watertight, not consistent
+    mixed = with_normals(mesh_from_arrays(positions, faces))
+    assert mixed.watertight and not mixed.closed and not mixed.winding_reversed
+
+
+# --- vertex colours ---------------------------------------------------------------------------
+
+def test_colours_follow_their_vertices_and_without_seams_change_nothing():
+    sphere = load_mesh("builtin:icosphere?subdivisions=2")
+    colors = np.random.default_rng(1).random((len(sphere.positions), 3))
+    plain = with_normals(sphere)
+    painted = with_normals(mesh_from_arrays(sphere.positions, sphere.faces, colors=colors))
+    np.testing.assert_array_equal(painted.positions, plain.positions)
+    np.testing.assert_array_equal(painted.normals, plain.normals)
+    np.testing.assert_array_equal(painted.faces, plain.faces)
+    assert painted.colour_splits == 0 and plain.colors is None
+    np.testing.assert_array_equal(painted.colors, colors)  # numbered as the mesh's vertices
+
+
+def test_a_colour_seam_splits_vertices_but_not_the_shading():
+    # two triangles sharing an edge through duplicated vertices of different colours
+    positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0.2]],
+                         float)
+    faces = np.array([[0, 1, 2], [3, 5, 4]])
+    red, green = [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]
+    colors = np.array([red, red, red, green, green, green])
+    painted = with_normals(mesh_from_arrays(positions, faces, colors=colors), crease_angle=180)
+    assert painted.colour_splits == 2 and len(painted.positions) == 6
+    corner_colors = painted.colors[painted.faces]
+    np.testing.assert_array_equal(corner_colors[0], [red] * 3)
+    np.testing.assert_array_equal(corner_colors[1], [green] * 3)
+    # the shared edge's two copies have one normal each side: the seam is smooth
+    plain = with_normals(mesh_from_arrays(positions, faces), crease_angle=180)
+    for vertex in (1, 2):
+        at = np.flatnonzero((painted.positions == plain.positions[vertex]).all(axis=1))
+        assert len(at) == 2
+        np.testing.assert_array_equal(painted.normals[at[0]], painted.normals[at[1]])
+        np.testing.assert_array_equal(painted.normals[at[0]], plain.normals[vertex])
