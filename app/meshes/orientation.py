@@ -25,19 +25,27 @@ class Orientation:
     pairs: tuple  # edge_pairs's (first, second) of the faces as given
 
 
-def orientation(welded_positions: np.ndarray, welded_faces: np.ndarray) -> Orientation:
+def orientation(welded_positions: np.ndarray, welded_faces: np.ndarray,
+                face_normals: np.ndarray, double_area: np.ndarray) -> Orientation:
+    """The faces' topology and, when closed, their volume; `face_normals` and `double_area`
+    are app/meshes/normals.py's face_geometry of the same faces (reused, not recomputed)."""
     first, second, watertight = edge_pairs(welded_faces, len(welded_positions))
     closed = bool(watertight and 2 * len(first) == welded_faces.size)
-    volume = signed_volume(welded_positions, welded_faces) if closed else 0.0
+    volume = 0.0
+    if closed:  # 2·area·n is the cross product of the edges: Σ (p0 - c)·n·2·area / 6
+        center = (welded_positions.min(axis=0) + welded_positions.max(axis=0)) / 2
+        p0 = np.take(welded_positions, welded_faces[:, 0], axis=0) - center
+        volume = float(np.dot(double_area, np.einsum("ij,ij->i", p0, face_normals)) / 6.0)
     return Orientation(bool(watertight), closed, volume, (first, second))
 
 
 def signed_volume(positions: np.ndarray, faces: np.ndarray) -> float:
     """Σ p0·(p1 × p2) / 6 about the bounding-box centre (small terms: no cancellation of
     large coordinates)."""
+    # (p0 - c)·((p1 - p0) × (p2 - p0)) = (p0 - c)·((p1 - c) × (p2 - c)): the same sum
     center = (positions.min(axis=0) + positions.max(axis=0)) / 2
-    cross, _, _, _ = triangle_vectors(positions, faces)  # (p1 - p0) × (p2 - p0)
-    p0 = positions[faces[:, 0]] - center
+    cross, _, _, _ = triangle_vectors(positions, faces)
+    p0 = np.take(positions, faces[:, 0], axis=0) - center
     return float(np.einsum("ij,ij->", p0, cross) / 6.0)
 
 

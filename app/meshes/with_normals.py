@@ -79,7 +79,8 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     else:
         welded_positions = np.take(mesh.positions, welded_first, axis=0)
         welded_faces = np.take(welded_id, mesh.faces)
-    oriented = orientation(welded_positions, welded_faces)
+    face_normals, double_area, angles = face_geometry(welded_positions, welded_faces)
+    oriented = orientation(welded_positions, welded_faces, face_normals, double_area)
     pairs = (*oriented.pairs, oriented.watertight)
     mesh_faces = mesh.faces
 
@@ -100,7 +101,7 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
         mesh_faces = reversed_winding(mesh_faces)
         welded_faces = reversed_winding(welded_faces)
         pairs = None  # the directed edges changed: crease grouping finds them again
-    face_normals, double_area, angles = face_geometry(welded_positions, welded_faces)
+        face_normals, double_area, angles = face_geometry(welded_positions, welded_faces)
     weighting = "angle" if normals == "file" else normals
 
     if file_valid is not None and file_valid.all():  # adopt the file's normals everywhere
