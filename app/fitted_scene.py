@@ -12,11 +12,18 @@ import math
 from app.camera_checks import unit
 from app.scene import TWO_SIDED_AUTO, Camera, Light, Material, RenderSettings, Scene, SceneObject
 
-# The ambient intensity and the neutral material: ka·ia = 0.15, a quarter of kd. ka = kd, as
-# for a surface that reflects ambient light as it reflects diffuse light; ia is low enough
-# that a file's own ka (often equal to its kd, or 1) does not wash the diffuse shading out.
-AMBIENT = (0.25, 0.25, 0.25)
-NEUTRAL = Material(ka=(0.6, 0.6, 0.6), kd=(0.6, 0.6, 0.6), ks=(0.4, 0.4, 0.4), shininess=40.0)
+# The light budget: ambient plus the most the two lights give one point together (both at their
+# peak where one normal faces them best) stays at or below 1 in every channel, so a file's
+# white or saturated colour (ka = kd = 1, an MTL `Ka` equal to `Kd`, or 1 as Blender writes it)
+# is shaded rather than clipped; only specular highlights can reach past 1.
+# (i_a = 0.2, key 0.68, fill up to 0.26: 0.2 + |0.68 L + 0.26 F| <= 0.99 over the framed ball.)
+# The neutral grey has ka = kd, as a surface that returns ambient light as it returns diffuse
+# light; its ambient-only level ka·i_a is 0.15.
+AMBIENT = (0.2, 0.2, 0.2)
+KEY_DIFFUSE = (0.68, 0.68, 0.68)
+FILL_DIFFUSE = (0.22, 0.22, 0.26)
+NEUTRAL = Material(ka=(0.75, 0.75, 0.75), kd=(0.75, 0.75, 0.75), ks=(0.4, 0.4, 0.4),
+                   shininess=40.0)
 
 
 def fitted_object(mesh_spec: str) -> SceneObject:
@@ -42,10 +49,10 @@ def fitted_scene(objects, center, radius: float, source: str | None = None) -> S
         camera=Camera(eye=eye, target=(cx, cy, cz), up=(0.0, 1.0, 0.0), fov_y=fov_y),
         objects=tuple(objects),
         lights=(
-            Light(kind="point", position=key, diffuse=(0.8, 0.8, 0.8),
+            Light(kind="point", position=key, diffuse=KEY_DIFFUSE,
                   specular=(1.0, 1.0, 1.0)),
             Light(kind="directional", direction=unit((-1.0, 0.3, 0.5)),
-                  diffuse=(0.3, 0.3, 0.35), specular=(0.0, 0.0, 0.0)),
+                  diffuse=FILL_DIFFUSE, specular=(0.0, 0.0, 0.0)),
         ),
         ambient=AMBIENT,
         render=RenderSettings(),

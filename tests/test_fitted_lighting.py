@@ -4,7 +4,7 @@ faces the side of the surface the camera sees.
 
 Per covered pixel (GL float32 frame), its triangle's geometric normal turned towards the eye
 is the side seen; a light faces it when L·N > FACING. Where one does, the diffuse term adds at
-least kd·i_d·FACING = 0.6·0.3·0.2 = 0.036 (the dimmer fill light) to the ambient ka·i_a: a
+least kd·i_d·FACING = 0.75·0.22·0.2 = 0.033 (the dimmer fill light) to the ambient ka·i_a: a
 pixel at or below ka·i_a + UNLIT_MARGIN is unlit. FACING keeps away from grazing light, where
 a vertex normal (Gouraud, Phong) may lean the other way from the face's; EDGE_ON leaves out the
 triangles the camera sees within ~3° of edge-on: on a silhouette the back triangle of a closed
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from app import api
-from app.fitted_scene import AMBIENT, NEUTRAL
+from app.fitted_scene import AMBIENT, NEUTRAL, fitted_scene
 from app.meshes.builtins import builtin_arrays
 from app.prepared import prepare_scene
 from app.scene_parts import resolve_parts
@@ -153,3 +153,55 @@ def test_the_fitted_scene_decides_two_sidedness_and_winding_per_part(tmp_path):
     prepared_outward = prepare_scene(outward)
     assert not prepared_outward.objects[0].mesh.winding_reversed
     assert not prepared_outward.objects[0].two_sided
+
+
+
+def light_budget(scene, points):
+    """Per channel, the most ambient + diffuse light gives a white (ka = kd = 1) surface at
+    any of `points`: the ambient intensity plus |Σ i_d L| (the normal facing the lights' sum
+    gets the most; a normal facing only one light gets less)."""
+    directions = []
+    for light in scene.lights:
+        to_light = (np.asarray(light.position) - points if light.kind == "point"
+                    else np.broadcast_to(light.direction, points.shape))
+        directions.append(to_light / np.linalg.norm(to_light, axis=1, keepdims=True))
+    lit = list(zip(scene.lights, directions, strict=True))
+    peak = [np.linalg.norm(sum(light.diffuse[c] * d for light, d in lit), axis=1)
+            for c in range(3)]
+    return np.asarray(scene.ambient) + np.max(peak, axis=1)
+
+
+def test_ambient_and_both_lights_together_stay_within_one():
+    """The light budget (app/fitted_scene.py): over the framed ball (radius 1: the mesh's
+    bounding sphere) white cannot clip, and the budget is nearly all used."""
+    scene = fitted_scene((), (0.0, 0.0, 0.0), 1.0)
+    rng = np.random.default_rng(7)
+    points = rng.normal(size=(20_000, 3))
+    points *= rng.random((len(points), 1)) ** (1 / 3) / np.linalg.norm(points, axis=1,
+                                                                        keepdims=True)
+    budget = light_budget(scene, points)
+    assert (budget <= 1.0).all(), budget
+    assert (budget > 0.95).all(), budget
+
+
+WHITE_AND_RED = {"white, Ka = Kd = 1": "Ka 1 1 1\nKd 1 1 1\nKs 0 0 0\n",
+                 "red, Ka = Kd (McGuire's wall)": "Ka 1 0.065 0.05\nKd 1 0.065 0.05\nKs 0 0 0\n",
+                 "Blender's Ka 1": "Ka 1 1 1\nKd 0.8 0.8 0.8\nKs 0 0 0\n"}
+
+
+@pytest.mark.parametrize("material", WHITE_AND_RED)
+@pytest.mark.parametrize("mode", MODE_NAMES)
+def test_a_file_ka_equal_to_kd_or_one_is_shaded_not_clipped(tmp_path, material, mode):
+    """A sphere whose MTL says Ka = Kd (or Ka 1): no covered pixel reaches 1 (ks = 0: no
+    highlight), and the shading spans a range (lit side well above the ambient-only side)."""
+    positions, faces = builtin_arrays("builtin:icosphere?subdivisions=3")
+    (tmp_path / "m.mtl").write_text("newmtl m\n" + WHITE_AND_RED[material] + "illum 2\n")
+    lines = ["mtllib m.mtl", "usemtl m"] + [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in positions]
+    lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
+    (tmp_path / "sphere.obj").write_text("\n".join(lines) + "\n")
+    frame = api.render(api.prepare(api.load(tmp_path / "sphere.obj")), mode, size=SIZE)
+    assert np.isfinite(frame.color).all()
+    peak = frame.color[frame.face >= 0].max(axis=-1)
+    assert peak.size > 1000
+    assert peak.max() <= 1.0 + 1e-5, f"{material} ({mode}) clips: {peak.max()}"
+    assert np.percentile(peak, 95) - np.percentile(peak, 5) > 0.3, material
