@@ -88,8 +88,8 @@ def mesh_statistics(spec: str, normals: str = SceneObject.normals,
 
 
 def _winding(mesh) -> dict:
-    return {"closed": mesh.closed, "signed_volume": mesh.signed_volume,
-            "winding_reversed": mesh.winding_reversed}
+    return {"closed": mesh.closed, "watertight": mesh.watertight,
+            "signed_volume": mesh.signed_volume, "winding_reversed": mesh.winding_reversed}
 
 
 def _part_winding(file, number: int, normals: str, crease_angle: float, winding: str) -> dict:
@@ -97,8 +97,8 @@ def _part_winding(file, number: int, normals: str, crease_angle: float, winding:
         mesh = with_normals(file.mesh((number,)), normals=normals, crease_angle=crease_angle,
                             winding=winding)
     except ShadelabError as exc:  # a part that cannot be drawn is skipped (app/scene_parts.py)
-        return {"closed": None, "signed_volume": None, "winding_reversed": None,
-                "not_drawn": exc.detail}
+        return {"closed": None, "watertight": None, "signed_volume": None,
+                "winding_reversed": None, "not_drawn": exc.detail}
     return _winding(mesh)
 
 
@@ -127,7 +127,7 @@ def _part_line(part: dict) -> str:
     elif part.get("winding_reversed"):
         text += ", closed, wound inwards: drawn reversed"
     elif part.get("closed") is not None:
-        text += ", closed" if part["closed"] else ", open"
+        text += f", {_topology(part)}"
     if part["vertex_colors"]:
         text += ", vertex colours"
     material = part["material"]
@@ -144,7 +144,14 @@ def _winding_line(s: dict) -> str:
                 "its winding reversed")
     if s["closed"]:
         return f"closed, wound outwards (signed volume {s['signed_volume']:.3g})"
-    return "open (not closed): lit on both sides in the fitted scene"
+    return f"{_topology(s)} (not closed): lit on both sides in the fitted scene"
+
+
+def _topology(s: dict) -> str:
+    """closed; watertight but wound both ways (no inside to tell: treated as open); open."""
+    if s["closed"]:
+        return "closed"
+    return "watertight, inconsistently wound" if s["watertight"] else "open"
 
 
 def _floats(values: np.ndarray) -> list[float]:

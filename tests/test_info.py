@@ -49,6 +49,27 @@ def test_info_on_a_shared_file_reports_dropped_faces_and_warnings():
     assert stats["warnings"] == ["dropped 56 zero-area triangles of 1368"]
 
 
+
+def test_info_says_a_watertight_mesh_wound_both_ways_is_not_closed(tmp_path):
+    """A cube with one triangle flipped: every edge has two faces (watertight), but no
+    inside can be told, so it is lit two-sided like an open mesh, and info says why."""
+    from app.meshes.builtins import builtin_arrays
+
+    positions, faces = builtin_arrays("builtin:cube")
+    faces = faces.copy()
+    faces[0] = faces[0][::-1]
+    lines = ["OFF", f"{len(positions)} {len(faces)} 0"]
+    lines += [" ".join(f"{c:.9g}" for c in p) for p in positions]
+    lines += ["3 " + " ".join(str(int(i)) for i in f) for f in faces]
+    path = tmp_path / "flipped.off"
+    path.write_text("\n".join(lines) + "\n")
+    result = run_cli("info", path)
+    assert result.returncode == 0, result.stderr
+    assert ("winding             watertight, inconsistently wound (not closed): lit on both "
+            "sides") in result.stdout
+    stats = json.loads(run_cli("info", path, "--json").stdout)["objects"][0]
+    assert stats["watertight"] is True and stats["closed"] is False
+
 def test_info_on_a_scene_reports_each_object_with_its_own_settings(tmp_path):
     scene = tmp_path / "two.toml"
     scene.write_text('[camera]\neye = [0, 0, 5]\n'
