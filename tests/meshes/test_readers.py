@@ -233,6 +233,31 @@ def test_missing_mtl_and_unknown_material_are_warnings(tmp_path):
     assert any("materials not in any library" in w and "'a'" in w for w in raw.warnings)
 
 
+
+def test_a_material_that_reflects_no_light_is_no_material(tmp_path):
+    """Ka, Kd, Ks all 0 (tinyobjloader's transparency test files): the part takes the default
+    material, with a warning; a zero the lighting kind does not draw with does not count, and
+    a black unlit Kd does."""
+    raw = obj_with_materials(tmp_path, (
+        "newmtl black\nKa 0 0 0\nKd 0 0 0\nKs 0 0 0\nd 0.75\n"
+        "newmtl no_ks\nKa 0 0 0\nKd 0 0 0\nKs 0.5 0.5 0.5\nillum 1\n"
+        "newmtl dark_unlit\nKa 1 1 1\nKd 0 0 0\nillum 0\n"
+        "newmtl glossy_black\nKa 0 0 0\nKd 0 0 0\nKs 1 1 1\n"), names=["black", "no_ks",
+                                                                       "dark_unlit",
+                                                                       "glossy_black"])
+    black, no_ks, dark_unlit, glossy_black = (part.material for part in raw.parts)
+    assert black is None and no_ks is None and dark_unlit is None
+    assert glossy_black is not None and glossy_black.ks == (1.0, 1.0, 1.0)
+    said = [w for w in raw.warnings if "reflects no light" in w]
+    assert said == [
+        "lib.mtl line 1: material 'black' reflects no light (Ka, Kd, Ks all 0): its parts "
+        "use the default material",
+        "lib.mtl line 6: material 'no_ks' reflects no light (Ka, Kd all 0): its parts use "
+        "the default material",
+        "lib.mtl line 11: material 'dark_unlit' reflects no light (Kd all 0): its parts use "
+        "the default material"]
+    assert not any("not in any library" in w for w in raw.warnings)
+
 def test_several_libraries_on_one_mtllib_line(tmp_path):
     write(tmp_path, "one.mtl", "newmtl a\nKd 1 0 0\n")
     write(tmp_path, "two.mtl", "newmtl b\nKd 0 1 0\n")

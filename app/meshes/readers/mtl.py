@@ -24,9 +24,10 @@ LIGHTING_OF_ILLUM = {0: "unlit", 1: "ambient+diffuse", **{n: "full" for n in ran
 _COLOURS = {"ka": "ka", "kd": "kd", "ks": "ks"}
 
 
-def read_mtl(data: bytes, label: str) -> tuple[dict[str, FileMaterial], list[str]]:
-    """{material name: FileMaterial} and the warnings, for the MTL file `label` names."""
-    materials: dict[str, FileMaterial] = {}
+def read_mtl(data: bytes, label: str) -> tuple[dict[str, FileMaterial | None], list[str]]:
+    """{material name: FileMaterial, or None for one that reflects no light} and the
+    warnings, for the MTL file `label` names."""
+    materials: dict[str, FileMaterial | None] = {}
     warnings: list[str] = []
     ignored: dict[str, None] = {}
     current: dict | None = None
@@ -99,7 +100,7 @@ def _store(materials: dict, values: dict, warnings: list[str], label: str) -> No
     if name in materials:
         warnings.append(f"{label} line {values['line']}: material {name!r} is defined again; "
                         "the later definition is used")
-    materials[name] = FileMaterial(
+    material = FileMaterial(
         name=name,
         ka=values.get("ka", DEFAULTS.ka),
         kd=values.get("kd", DEFAULTS.kd),
@@ -108,3 +109,21 @@ def _store(materials: dict, values: dict, warnings: list[str], label: str) -> No
         lighting=LIGHTING_OF_ILLUM[values.get("illum", 2)],
         origin="mtl",
     )
+    if reflects_no_light(material):
+        warnings.append(f"{label} line {values['line']}: material {name!r} reflects no light "
+                        f"({', '.join(TERMS_OF_LIGHTING[material.lighting])} all 0): its parts "
+                        "use the default material")
+        material = None
+    materials[name] = material
+
+
+# The coefficients each lighting kind draws with: "unlit" shows kd itself.
+TERMS_OF_LIGHTING = {"unlit": ("Kd",), "ambient+diffuse": ("Ka", "Kd"),
+                     "full": ("Ka", "Kd", "Ks")}
+
+
+def reflects_no_light(material: FileMaterial) -> bool:
+    """Every coefficient its lighting kind draws with is 0: drawn as written, the part would be
+    black under any light, invisible on the black background (docs/materials.md#mtl)."""
+    return not any(any(getattr(material, term.lower()))
+                   for term in TERMS_OF_LIGHTING[material.lighting])

@@ -468,7 +468,7 @@ def _parts(found, positions, normals, colors, materials, tri_v, tri_n, tri_part,
         if len(faces_v) == 0:
             continue
         material = materials.get(key[2]) if key[2] is not None else None
-        if key[2] is not None and material is None:
+        if key[2] is not None and key[2] not in materials:
             unknown[key[2]] = None
         ids, normal_ids, local = _compacted(faces_v, faces_n, len(positions), len(normals))
         part_normals = None
