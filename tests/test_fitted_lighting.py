@@ -205,3 +205,54 @@ def test_a_file_ka_equal_to_kd_or_one_is_shaded_not_clipped(tmp_path, material, 
     assert peak.size > 1000
     assert peak.max() <= 1.0 + 1e-5, f"{material} ({mode}) clips: {peak.max()}"
     assert np.percentile(peak, 95) - np.percentile(peak, 5) > 0.3, material
+
+
+def plane_lit_from_behind(tmp_path, ka: str):
+    """A square the fitted camera sees at ~80° from its normal, with both the key light and
+    the directions away from the camera behind it (as in assimp's regr_3429812.obj): only a
+    light at the camera reaches the side seen. Its MTL says `Ka {ka}`, Kd 1."""
+    seen = np.array([0.39, -0.86, 0.33])
+    seen /= np.linalg.norm(seen)
+    u = np.cross(seen, [0.0, 0.0, 1.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(seen, u)
+    corners = [(-u - w), (u - w), (u + w), (-u + w)]
+    (tmp_path / "plane.mtl").write_text(f"newmtl m\nKa {ka}\nKd 1 1 1\nKs 0 0 0\n")
+    lines = ["mtllib plane.mtl", "usemtl m"]
+    lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in corners] + ["f 1 2 3 4"]
+    (tmp_path / "plane.obj").write_text("\n".join(lines) + "\n")
+    return tmp_path / "plane.obj"
+
+
+@pytest.mark.parametrize("mode", MODE_NAMES)
+def test_a_surface_the_key_light_is_behind_is_lit_by_the_fill_at_the_camera(tmp_path, mode):
+    """Its Ka 0 is not used (the fitted scene's ka is kd): the ambient level kd·i_a shows, and
+    the fill at the camera adds to it; the key light gives nothing (the check of that: the
+    key's N·L at the plane is negative)."""
+    path = plane_lit_from_behind(tmp_path, "0 0 0")
+    prepared = api.prepare(api.load(path))
+    scene = prepared.scene
+    key = np.asarray(scene.lights[0].position)
+    _, normal = face_geometry_world(prepared)
+    to_eye = np.asarray(scene.camera.eye) - prepared.objects[0].model[:3, 3]
+    side = normal[0] if normal[0] @ to_eye > 0 else -normal[0]
+    assert side @ (key - prepared.objects[0].model[:3, 3]) < 0  # the key is behind it
+    assert prepared.objects[0].spec.material.ka == (1.0, 1.0, 1.0)
+    frame = api.render(prepared, mode, size=SIZE)
+    peak = frame.color[frame.face >= 0].max(axis=-1)
+    assert peak.size > 300
+    assert peak.min() > max(AMBIENT) + 0.02, peak.min()  # ambient kd·i_a, and the fill
+
+
+def test_in_a_scene_file_the_same_plane_keeps_its_ka_0_and_is_black_without_light(tmp_path):
+    """The negative control: a scene file with the fitted scene's lights minus the fill, the
+    file's own Ka 0: the plane is black (what the fitted scene's choices prevent)."""
+    from dataclasses import replace
+
+    path = plane_lit_from_behind(tmp_path, "0 0 0")
+    scene = api.load(path)
+    key_only = replace(scene, lights=scene.lights[:1], objects=tuple(
+        replace(obj, material=replace(obj.material, ka=(0.0, 0.0, 0.0)))
+        for obj in scene.objects))
+    frame = api.render(prepare_scene(key_only), "phong", size=SIZE)
+    assert frame.color[frame.face >= 0].max() == 0.0

@@ -47,8 +47,9 @@ def test_each_part_of_a_mesh_given_alone_is_an_object_with_its_file_material(tmp
     scene = load(three_materials_obj(tmp_path), MeshCache())
     assert [obj.parts for obj in scene.objects] == [(1,), (2,), (3,), (4,)]
     floor, red, green, blue = (obj.material for obj in scene.objects)
+    # the fitted scene's ka is the part's kd, whatever the file's Ka (0.3 0.05 0.05 here)
     assert (red.kd, red.ka, red.ks, red.shininess, red.lighting) == (
-        RED_KD, (0.3, 0.05, 0.05), (0.6, 0.6, 0.6), 40.0, "full")
+        RED_KD, RED_KD, (0.6, 0.6, 0.6), 40.0, "full")
     assert (green.kd, green.lighting) == (GREEN_KD, "ambient+diffuse")
     assert (blue.kd, blue.lighting) == (BLUE_KD, "unlit")
     assert floor == NEUTRAL  # no material in the file: the fitted scene's neutral grey
@@ -89,6 +90,9 @@ def test_a_scene_file_object_takes_every_part_by_default(tmp_path):
     assert [obj.material.kd for obj in scene.objects] == [Material().kd, RED_KD, GREEN_KD,
                                                           BLUE_KD]
     assert scene.objects[0].material == Material()  # shadelab's default where none is given
+    # a scene file uses the file's Ka as written (the fitted scene uses kd instead)
+    assert [obj.material.ka for obj in scene.objects[1:]] == [(0.3, 0.05, 0.05),
+                                                             (0.05, 0.3, 0.05), (0.0, 0.0, 0.0)]
 
 
 def test_a_table_overrides_the_keys_it_gives_for_every_part(tmp_path):
@@ -248,8 +252,11 @@ def test_gltf_materials_end_to_end(tmp_path):
     np.testing.assert_allclose(gold.material.kd, base * 0.5, atol=1e-12)
     np.testing.assert_allclose(gold.material.ks, 0.04 * 0.5 + base * 0.5, atol=1e-12)
     assert gold.material.shininess == pytest.approx(shininess_from_roughness(0.4))
-    np.testing.assert_allclose(gold.material.ka, np.minimum(1, base * 0.5 + 0.02 + base * 0.5),
-                               atol=1e-12)
+    np.testing.assert_allclose(gold.material.ka, gold.material.kd, atol=0)  # fitted: ka = kd
+    in_a_scene = load(scene_file(tmp_path, '[[object]]\nmesh = "materials.gltf"\n'),
+                      MeshCache()).objects[0]
+    np.testing.assert_allclose(in_a_scene.material.ka,
+                               np.minimum(1, base * 0.5 + 0.02 + base * 0.5), atol=1e-12)
     assert unlit.material.lighting == "unlit"
     np.testing.assert_allclose(unlit.material.kd, displayed([0.2, 0.4, 0.8]), atol=1e-12)
     assert painted.vertex_colors and not gold.vertex_colors
