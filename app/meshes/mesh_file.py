@@ -69,8 +69,9 @@ class MeshFile:
         if any(part.material != material for part in parts[1:]):
             material = None
         positions, faces, normals = _merged(parts)
+        # the parts' arrays are the reader's own, never written to: MeshData may keep them
         mesh = validated(positions, faces, normals, self.spec, self.raw.warnings,
-                         _colors(parts), material)
+                         _colors(parts), material, copy=False)
         return replace(mesh, parts=self.summaries())
 
 

@@ -9,8 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import ShadelabError
-from app.meshes.mesh_data import MeshData
-from app.meshes.normals import corner_weights, face_geometry, group_normals, unit_rows
+from app.meshes.mesh_data import INDEX_TYPE, MeshData
+from app.meshes.normals import group_normals, unit_rows, vertex_sums
 from app.meshes.orientation import (
     normals_follow_winding,
     orientation,
@@ -26,7 +26,7 @@ class MeshWithNormals:
 
     positions: np.ndarray  # (V, 3) float64, relative to `center`
     normals: np.ndarray  # (V, 3) float64, unit length
-    faces: np.ndarray  # (F, 3) int64
+    faces: np.ndarray  # (F, 3) int32 (INDEX_TYPE)
     center: np.ndarray  # (3,) float64 bounding-box centre in the file's coordinates
     normal_source: str  # what was used: "file" | "angle" | "area" | "uniform"
     welded_vertices: int  # vertex count after welding by position
@@ -78,9 +78,8 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
         welded_positions, welded_faces = mesh.positions, mesh.faces
     else:
         welded_positions = np.take(mesh.positions, welded_first, axis=0)
-        welded_faces = np.take(welded_id, mesh.faces)
-    face_normals, double_area, angles = face_geometry(welded_positions, welded_faces)
-    oriented = orientation(welded_positions, welded_faces, face_normals, double_area)
+        welded_faces = np.take(welded_id, mesh.faces).astype(INDEX_TYPE)
+    oriented = orientation(welded_positions, welded_faces)
     pairs = (*oriented.pairs, oriented.watertight)
     mesh_faces = mesh.faces
 
@@ -101,7 +100,6 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
         mesh_faces = reversed_winding(mesh_faces)
         welded_faces = reversed_winding(welded_faces)
         pairs = None  # the directed edges changed: crease grouping finds them again
-        face_normals, double_area, angles = face_geometry(welded_positions, welded_faces)
     weighting = "angle" if normals == "file" else normals
 
     if file_valid is not None and file_valid.all():  # adopt the file's normals everywhere
@@ -112,15 +110,22 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
         faces = vertex_id[mesh_faces]
         source, splits = "file", 0
     else:
+        face_normals, vertex_summed, vertex_total = vertex_sums(
+            welded_positions, welded_faces, weighting)
         group, group_count, watertight, group_vertex = crease_groups(
             welded_faces, face_normals, crease_angle, len(welded_first), pairs)
-        weights = corner_weights(weighting, double_area, angles)
-        group_normal, cancelled = group_normals(group, group_count, face_normals, weights)
+        group_normal, cancelled = group_normals(
+            group, group_count, welded_positions, welded_faces, weighting, face_normals,
+            vertex_summed, vertex_total)
+        del face_normals, vertex_summed, vertex_total
         if cancelled:
             warnings.append(f"{cancelled} vertex normals cancelled out (opposing faces): "
                             "they use the normal of their first face")
         if file_valid is None or not file_valid.any():
-            positions = np.take(welded_positions, group_vertex, axis=0)
+            if group_count == len(welded_positions):  # no split: the welded vertices as they are
+                positions = welded_positions
+            else:
+                positions = np.take(welded_positions, group_vertex, axis=0)
             vertex_normals, faces = group_normal, group.reshape(-1, 3)
             source, splits = weighting, group_count - len(welded_first)
         else:  # some file normals valid: those corners keep them, the rest are computed
@@ -132,8 +137,11 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     if mesh.colors is not None:
         positions, vertex_normals, faces, colors, colour_splits = _split_by_colour(
             positions, vertex_normals, faces, mesh.colors, mesh_faces)
-    low, high = positions.min(axis=0), positions.max(axis=0)
+    # column by column: min(axis=0) over (V, 3) rows is several times slower
+    low = np.array([positions[:, axis].min() for axis in range(3)])
+    high = np.array([positions[:, axis].max() for axis in range(3)])
     center = (low + high) / 2
+    faces = faces.astype(INDEX_TYPE, copy=False)
     return MeshWithNormals(positions - center, vertex_normals, faces, center, source,
                            len(welded_first), int(splits), bool(watertight), mesh,
                            tuple(warnings), colors=colors, closed=oriented.closed,
