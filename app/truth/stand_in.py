@@ -13,7 +13,6 @@ from dataclasses import replace
 import numpy as np
 
 from app.errors import ShadelabError
-from app.meshes import mesh_from_arrays
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.truth.analytic import TruthImage, file_positions
 from app.uniforms import frame_uniforms
@@ -41,18 +40,20 @@ def subdivided_scene(prepared: PreparedScene, levels: int) -> PreparedScene:
     cache = MeshCache()
     specs = []
     for obj in prepared.objects:
-        fine_spec = f"{obj.spec.mesh}#loop{levels}"
+        parts = obj.spec.parts  # a file's parts are objects of their own: each its own mesh
+        named = "-".join(map(str, parts)) if isinstance(parts, tuple) else str(parts)
+        fine_spec = f"{obj.spec.mesh}#parts{named}#loop{levels}"
         if fine_spec not in cache.loaded:
             vertices, faces = loop_subdivided(file_positions(obj), obj.mesh.faces, levels)
-            cache.loaded[fine_spec] = mesh_from_arrays(vertices, faces, None, name=fine_spec)
-        specs.append(replace(obj.spec, mesh=fine_spec))
+            cache.put_arrays(fine_spec, vertices, faces)
+        specs.append(replace(obj.spec, mesh=fine_spec, parts=(1,)))  # the finer mesh: one part
     return prepare_scene(replace(prepared.scene, objects=tuple(specs)), cache)
 
 
 def restaged(fine: PreparedScene, prepared: PreparedScene) -> PreparedScene:
     """The stand-in with `prepared`'s current lights, materials and render options (its
     geometry unchanged: `prepared` must have the geometry `fine` was subdivided from)."""
-    specs = tuple(replace(obj.spec, mesh=fine_obj.spec.mesh)
+    specs = tuple(replace(obj.spec, mesh=fine_obj.spec.mesh, parts=fine_obj.spec.parts)
                   for obj, fine_obj in zip(prepared.objects, fine.objects, strict=True))
     objects = tuple(replace(fine_obj, spec=spec)
                     for fine_obj, spec in zip(fine.objects, specs, strict=True))

@@ -274,3 +274,19 @@ def test_a_truth_that_cannot_be_had_is_said_not_raised(egl_ctx, tmp_path, monkey
         image, _ = screenshot(viewer)  # the shaded image, as without the error view
         assert np.array_equal(image, api.render(viewer.prepared, viewer.state.mode, SIZE,
                                                 analysis=False).color8)
+
+
+def test_the_stand_in_subdivides_each_part_of_a_file_on_its_own(tmp_path):
+    """A file's parts are objects of their own: each gets the finer copy of its own mesh
+    (not the first part's), with its own material."""
+    from app.truth.stand_in import restaged, subdivided_scene
+    from tests.material_files import three_materials_obj
+
+    prepared = api.prepare(api.load(three_materials_obj(tmp_path)))
+    fine = subdivided_scene(prepared, 1)
+    assert len(fine.objects) == len(prepared.objects) == 4
+    for coarse, finer in zip(prepared.objects, fine.objects, strict=True):
+        assert len(finer.mesh.faces) == 4 * len(coarse.mesh.faces)
+        assert finer.spec.material == coarse.spec.material
+    assert len({finer.spec.mesh for finer in fine.objects}) == 4
+    assert [o.spec.parts for o in restaged(fine, prepared).objects] == [(1,)] * 4
