@@ -7,6 +7,9 @@ in vec3 v_normal_view;
 #if FACE_SLOT
 flat in vec3 v_face_normal_view;
 #endif
+#if VERTEX_COLORS
+in vec3 v_kd;
+#endif
 
 void main() {
     // Renormalise; where vertex normals cancel (the interpolated normal is zero) use the face
@@ -22,5 +25,10 @@ void main() {
 #if TWO_SIDED
     if (!gl_FrontFacing) normal = -normal;
 #endif
-    write_outputs(shaded_output(v_position_view, normal));
+#if VERTEX_COLORS
+    vec3 kd = v_kd;
+#else
+    vec3 kd = u_kd;
+#endif
+    write_outputs(shaded_output(v_position_view, normal, kd));
 }

@@ -34,7 +34,7 @@ class MeshCase:
 def mesh_case(path: Path, levels: int, cache: MeshCache) -> MeshCase:
     scene = load(path, cache)  # the scene fitted around the mesh, as `shadelab render` has it
     obj = scene.objects[0]
-    source = cache.load(obj.mesh)
+    source = cache.part_mesh(obj.mesh)
     fine_spec = add_subdivided(cache, obj.mesh, source.positions, source.faces, levels,
                                obj.crease_angle)
     fine_scene = replace(scene, objects=tuple(replace(obj, mesh=fine_spec)

@@ -20,7 +20,7 @@ from app.gpu.shaders import ProgramCache
 from app.layout import PROVOKING
 from app.limits import MAX_LIGHTS
 from app.prepared import PreparedScene
-from app.shading import MODES, for_mode
+from app.shading import MODES, Specialisation, for_mode
 from app.uniforms import FrameUniforms
 
 WIRE_COLOR = (1.0, 0.72, 0.2)  # amber: readable over dark and lit surfaces alike
@@ -144,10 +144,11 @@ class Renderer:
         return vao
 
     # ---------------------------------------------------------------- drawing
-    def program_for(self, mode: str, uniforms: FrameUniforms, general: bool = False,
+    def program_for(self, mode: str, specialisation: Specialisation, general: bool = False,
                     face_ids: bool = False, face_slot: bool = True):
-        """face_slot: whether the buffers drawn have the face slot (FACE_SLOT in phong.*)."""
-        spec = for_mode(uniforms.specialisation, mode)
+        """The program of `mode` for an object's specialisation (ObjectUniforms's); face_slot:
+        whether the buffers drawn have the face slot (FACE_SLOT in phong.*)."""
+        spec = for_mode(specialisation, mode)
         defines = {**spec.defines(), "FACE_IDS": int(face_ids), "FACE_SLOT": int(face_slot)}
         if general:  # the benchmark baseline: maximum-size arrays, counts at run time
             defines.update(GENERAL=1, NUM_POINT_LIGHTS=MAX_LIGHTS, NUM_DIR_LIGHTS=MAX_LIGHTS)
@@ -175,13 +176,16 @@ class Renderer:
             ctx.enable(moderngl.CULL_FACE)
         ctx.depth_func = "<"  # moderngl records '<=' but never tells GL: set it ourselves
         ctx.provoking_vertex = PROVOKING_CONVENTION  # write-only in moderngl: always set
-        face_ids, current = writes_face_ids(fbo), None
+        face_ids, with_frame_values = writes_face_ids(fbo), set()
         for obj, obj_uniforms in zip(self.prepared.objects, uniforms.objects, strict=True):
+            # each object its own program (its terms, lighting kind, colours, and the buffers
+            # its mode draws); the frame's values written once per program and draw
             layout = obj.layout_for(mode)
-            program = self.program_for(mode, uniforms, general, face_ids, layout.has_face_slot)
-            if program is not current:  # objects may draw different layouts
+            program = self.program_for(mode, obj_uniforms.specialisation, general, face_ids,
+                                       layout.has_face_slot)
+            if program.glo not in with_frame_values:
                 self._write(program, uniforms.values)
-                current = program
+                with_frame_values.add(program.glo)
             self._write(program, obj_uniforms.values)
             self._check_written(program, uniforms.values, obj_uniforms.values)
             ctx.front_face = "cw" if obj_uniforms.mirrored else "ccw"

@@ -4,6 +4,7 @@ assigned by matching.py), the shared-vertex layout (shared.py) and which mode dr
 
 from app.layout.build import (
     ATTRIBUTES,
+    COLOR_ATTRIBUTES,
     PROVOKING,
     PROVOKING_CORNER,
     VERTEX_ATTRIBUTES,
@@ -13,5 +14,5 @@ from app.layout.build import (
     vertex_format,
 )
 
-__all__ = ["ATTRIBUTES", "PROVOKING", "PROVOKING_CORNER", "VERTEX_ATTRIBUTES", "Layout",
-           "build_layout", "interleave", "vertex_format"]
+__all__ = ["ATTRIBUTES", "COLOR_ATTRIBUTES", "PROVOKING", "PROVOKING_CORNER",
+           "VERTEX_ATTRIBUTES", "Layout", "build_layout", "interleave", "vertex_format"]

@@ -31,8 +31,13 @@ ATTRIBUTES = (
     ("in_normal", 3, "vertex"),
     ("in_face_normal", 3, "face"),
     ("in_face_centroid", 3, "face"),
+    ("in_color", 3, "vertex"),  # per-vertex kd
+    ("in_face_color", 3, "face"),  # the colour at the triangle's centroid (flat)
 )
 VERTEX_ATTRIBUTES = tuple(a for a in ATTRIBUTES if a[2] == "vertex")
+# Held only by the layouts of meshes with per-vertex colours (their field is None otherwise),
+# read only by programs compiled with VERTEX_COLORS: a mesh without colours pays nothing.
+COLOR_ATTRIBUTES = ("in_color", "in_face_color")
 
 
 def vertex_format(attributes) -> str:
@@ -52,8 +57,14 @@ class BufferArrays:
     field per attribute, named without "in_"), `indices` (F, 3) and whether it has the face
     slot."""
 
-    attributes: tuple = ()
+    kinds: tuple = ()  # the ATTRIBUTES a layout of this kind can hold
     has_face_slot: bool = False
+
+    @property
+    def attributes(self) -> tuple:
+        """The attributes this layout holds, in order (the colours only where it has them)."""
+        return tuple(a for a in self.kinds if a[0] not in COLOR_ATTRIBUTES
+                     or getattr(self, a[0].removeprefix("in_")) is not None)
 
     @property
     def vertex_count(self) -> int:
@@ -76,8 +87,10 @@ class Layout(BufferArrays):
     face_centroid: np.ndarray  # (N, 3) float32, face slot
     indices: np.ndarray  # (F, 3) uint32, rows rotated so row[PROVOKING_CORNER] is provoking
     source_vertex: np.ndarray  # (N,) int64, the prepared-mesh vertex each one copies
+    color: np.ndarray | None = None  # (N, 3) float32 per-vertex kd, or None (no colours)
+    face_color: np.ndarray | None = None  # (N, 3) float32 face slot: the centroid's colour
 
-    attributes = ATTRIBUTES  # what the buffer holds, in order
+    kinds = ATTRIBUTES
     has_face_slot = True
 
 
@@ -122,6 +135,15 @@ def _face_slots(positions, faces, provoking_vertex, vertex_total):
             normal_by_axis[axis][rows] = normal[axis]
             centroid_by_axis[axis][rows] = centroid[axis]
     return np.ascontiguousarray(normal_by_axis.T), np.ascontiguousarray(centroid_by_axis.T)
+
+
+def _face_colour_slot(colors, faces, provoking_vertex, vertex_total):
+    """(N, 3) float32: each face's colour at its centroid, (c0 + c1 + c2) / 3 in float64, at
+    its provoking vertex (zero elsewhere, like the other face slots)."""
+    slot = np.zeros((vertex_total, 3), dtype=np.float32)
+    corner = [colors[faces[:, k]] for k in range(3)]
+    slot[provoking_vertex] = (corner[0] + corner[1] + corner[2]) / 3.0
+    return slot
 
 
 def _rotate(faces: np.ndarray, provoking: np.ndarray) -> np.ndarray:
@@ -173,6 +195,7 @@ def build_layout(mesh: MeshWithNormals) -> Layout:
         mesh.positions, faces, indices[:, PROVOKING_CORNER], len(source_vertex))
     # Rounding commutes with copying rows, so round the (smaller) source arrays first;
     # np.take copies rows several times faster than fancy indexing does.
+    colors = getattr(mesh, "colors", None)
     return Layout(
         position=np.take(mesh.positions.astype(np.float32), source_vertex, axis=0),
         normal=np.take(mesh.normals.astype(np.float32), source_vertex, axis=0),
@@ -180,4 +203,8 @@ def build_layout(mesh: MeshWithNormals) -> Layout:
         face_centroid=face_centroid,
         indices=indices.astype(np.uint32),
         source_vertex=source_vertex.astype(np.int64, copy=False),
+        color=None if colors is None else np.take(colors.astype(np.float32), source_vertex,
+                                                  axis=0),
+        face_color=None if colors is None else _face_colour_slot(
+            colors, faces, indices[:, PROVOKING_CORNER], len(source_vertex)),
     )

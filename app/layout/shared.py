@@ -29,11 +29,12 @@ class SharedLayout(BufferArrays):
     position: np.ndarray  # (V, 3) float32, model space (recentred)
     normal: np.ndarray  # (V, 3) float32, smooth unit normal
     indices: np.ndarray  # (F, 3) uint32, the prepared triangles as they are
+    color: np.ndarray | None = None  # (V, 3) float32 per-vertex kd, or None (no colours)
     # (V, components) float32: the attributes interleaved, the fields above views of it, so
     # the VBO is uploaded from it with no copy (None: interleaved() stacks the fields)
     buffer: np.ndarray | None = field(default=None, repr=False, compare=False)
 
-    attributes = VERTEX_ATTRIBUTES
+    kinds = VERTEX_ATTRIBUTES
     has_face_slot = False
 
     def interleaved(self) -> np.ndarray:
@@ -48,11 +49,12 @@ def build_shared_layout(mesh: MeshWithNormals) -> SharedLayout:
 
         raise ShadelabError(f"too large for 32-bit indices: {len(mesh.positions)} vertices, "
                             f"{len(mesh.faces)} faces", mesh.source.name)
-    sources = {"in_position": mesh.positions, "in_normal": mesh.normals}
-    buffer = np.empty((len(mesh.positions), sum(n for _, n, _ in VERTEX_ATTRIBUTES)),
-                      dtype=np.float32)
+    colors = getattr(mesh, "colors", None)
+    sources = {"in_position": mesh.positions, "in_normal": mesh.normals, "in_color": colors}
+    held = [a for a in VERTEX_ATTRIBUTES if sources[a[0]] is not None]  # colours if it has them
+    buffer = np.empty((len(mesh.positions), sum(n for _, n, _ in held)), dtype=np.float32)
     views, column = {}, 0
-    for name, components, _ in VERTEX_ATTRIBUTES:
+    for name, components, _ in held:
         view = views[name.removeprefix("in_")] = buffer[:, column:column + components]
         view[...] = sources[name]  # rounds float64 to nearest float32, as astype does
         column += components

@@ -33,15 +33,19 @@ class MeshData:
     dropped_faces: int  # zero-area triangles removed
     warnings: tuple[str, ...] = ()
     parts: tuple = ()  # app.meshes.parts.PartSummary of each part of a file (none: builtins)
+    colors: np.ndarray | None = None  # (V, 3) float64 in [0, 1]: per-vertex kd, or None
+    material: object | None = None  # app.meshes.parts.FileMaterial of these faces, or None
 
 
-def mesh_from_arrays(positions, faces, normals=None, name: str = "arrays") -> MeshData:
+def mesh_from_arrays(positions, faces, normals=None, name: str = "arrays",
+                     colors=None) -> MeshData:
     """Validate raw arrays (the path every loader ends in); raises ShadelabError. The
     MeshData holds copies: changing the arrays afterwards does not change it."""
-    return validated(positions, faces, normals, name, ())
+    return validated(positions, faces, normals, name, (), colors)
 
 
-def validated(positions, faces, normals, name: str, warnings, copy: bool = True) -> MeshData:
+def validated(positions, faces, normals, name: str, warnings, colors=None,
+              material=None, copy: bool = True) -> MeshData:
     """MeshData from raw arrays and the loader's warnings, or a ShadelabError naming `name`.
     copy=False lets MeshData keep arrays that already have its dtypes (a reader's own
     arrays, which nothing else holds)."""
@@ -49,6 +53,7 @@ def validated(positions, faces, normals, name: str, warnings, copy: bool = True)
     positions = _positions(positions, name, copy)
     faces = _faces(faces, len(positions), name, copy)
     normals = _file_normals(normals, positions.shape, warnings)
+    colors = _colors(colors, positions.shape, warnings)
     file_vertices, file_faces = len(positions), len(faces)
     solid = _nonzero_area(positions, faces)
     dropped = int((~solid).sum())
@@ -65,8 +70,9 @@ def validated(positions, faces, normals, name: str, warnings, copy: bool = True)
         new_index = (np.cumsum(used) - 1).astype(INDEX_TYPE)
         faces, positions = np.take(new_index, faces), positions[used]
         normals = None if normals is None else normals[used]
+        colors = None if colors is None else colors[used]
     return MeshData(positions, faces, normals, name, file_vertices, file_faces, dropped,
-                    tuple(warnings))
+                    tuple(warnings), colors=colors, material=material)
 
 
 def _numeric(values, what: str, name: str) -> np.ndarray:
@@ -113,15 +119,34 @@ def _faces(values, vertex_count: int, name: str, copy: bool) -> np.ndarray:
     return faces.astype(INDEX_TYPE, copy=copy)
 
 
-def _file_normals(values, shape, warnings: list[str]) -> np.ndarray | None:
+def _per_vertex(values, shape, what: str, warnings: list[str]) -> np.ndarray | None:
+    """(V, 3) float64 values given per vertex, or None (with a warning if they are not)."""
     if values is None:
         return None
-    normals = np.asarray(values)
-    if normals.shape != shape or normals.dtype.kind not in "iuf":
-        warnings.append(f"ignored file normals of shape {normals.shape} "
+    array = np.asarray(values)
+    if array.shape != shape or array.dtype.kind not in "iuf":
+        warnings.append(f"ignored {what} of shape {array.shape} "
                         f"(expected one per vertex, {shape})")
         return None
-    return normals.astype(np.float64)
+    return array.astype(np.float64)
+
+
+def _file_normals(values, shape, warnings: list[str]) -> np.ndarray | None:
+    return _per_vertex(values, shape, "file normals", warnings)
+
+
+def _colors(values, shape, warnings: list[str]) -> np.ndarray | None:
+    """Per-vertex colours in [0, 1], one per vertex (the readers bring them to that range);
+    anything else is not used, with a warning."""
+    colors = _per_vertex(values, shape, "vertex colours", warnings)
+    if colors is None:
+        return None
+    with np.errstate(invalid="ignore"):
+        usable = bool(np.isfinite(colors).all() and (colors >= 0).all() and (colors <= 1).all())
+    if not usable:
+        warnings.append("ignored vertex colours that are not all finite and within 0..1")
+        return None
+    return colors
 
 
 def _nonzero_area(positions: np.ndarray, faces: np.ndarray) -> np.ndarray:

@@ -201,15 +201,16 @@ def _resort_collisions(order, backward, sorted_high, same, differ) -> None:
         values[members] = values[resorted]
 
 
-def crease_groups(faces, face_normals, crease_angle, vertex_count):
+def crease_groups(faces, face_normals, crease_angle, vertex_count, pairs=None):
     """(group id per corner, group count, watertight, welded vertex of each group).
 
     Group v < vertex_count is (the first fan of) welded vertex v; fans split off by creases
     follow as groups vertex_count, vertex_count + 1, ... With crease_angle 180 (never split)
-    the groups are exactly the welded vertices.
+    the groups are exactly the welded vertices. `pairs`: edge_pairs(faces, vertex_count),
+    where the caller has it already.
     """
     first, second, watertight = smooth_edge_pairs(faces, face_normals, crease_angle,
-                                                  vertex_count)
+                                                  vertex_count, pairs)
     corner_vertex = faces.ravel()
     unsplit = corner_vertex, vertex_count, watertight, np.arange(vertex_count)
     if crease_angle >= 180.0:
@@ -225,12 +226,13 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count):
     return _split_fans(successor, corner_vertex, valence, several, watertight)
 
 
-def smooth_edge_pairs(faces, face_normals, crease_angle, vertex_count):
+def smooth_edge_pairs(faces, face_normals, crease_angle, vertex_count, pairs=None):
     """edge_pairs' (first, second, watertight), keeping only the pairs whose faces meet at
     a dihedral angle of at most `crease_angle` degrees: the edges smooth shading joins.
     Every other edge (boundary, shared by three or more faces, inconsistently wound, or
-    sharper) is a crease."""
-    first, second, watertight = edge_pairs(faces, vertex_count)
+    sharper) is a crease. `pairs`: edge_pairs(faces, vertex_count), where the caller has it
+    already."""
+    first, second, watertight = pairs or edge_pairs(faces, vertex_count)
     if crease_angle >= 180.0:
         return first, second, watertight
     # angle <= crease  <=>  chord |n1 - n2| <= 2 sin(crease / 2) for unit normals; the chord

@@ -252,7 +252,8 @@ def pixel_rays_view(uniforms: FrameUniforms) -> np.ndarray:
 
 
 def _terms_only_specular(spec):
-    return replace(spec, ambient=False, diffuse=False, specular=True, show_normals=False)
+    return replace(spec, ambient=False, diffuse=False, specular=True, show_normals=False,
+                   unlit=False)
 
 
 def surface_hits(prepared: PreparedScene, uniforms: FrameUniforms) -> SurfaceHits:
@@ -316,14 +317,14 @@ def shade_hits(hits: SurfaceHits, prepared: PreparedScene, uniforms: FrameUnifor
     which = hits.object_index.ravel()
     positions = hits.position_view.reshape(-1, 3)
     normals = hits.normal_view.reshape(-1, 3)
-    spec_only = _terms_only_specular(uniforms.specialisation)
     for index, obj_uniforms in enumerate(uniforms.objects):
         mine = which == index
         if not mine.any():
             continue
-        lighting = Lighting(uniforms.values, obj_uniforms.values, uniforms.specialisation)
+        spec = obj_uniforms.specialisation  # this object's terms, lighting kind
+        lighting = Lighting(uniforms.values, obj_uniforms.values, spec)
         color[mine] = lighting.shaded_output(positions[mine], normals[mine])
-        highlight = Lighting(uniforms.values, obj_uniforms.values, spec_only)
+        highlight = Lighting(uniforms.values, obj_uniforms.values, _terms_only_specular(spec))
         specular[mine] = highlight.shade(positions[mine], normals[mine]).max(axis=1)
     return TruthImage(color.reshape(height, width, 3), hits.covered,
                       specular.reshape(height, width), hits.position_view, hits.normal_view)

@@ -16,7 +16,6 @@ from dataclasses import replace
 import numpy as np
 
 from app.errors import ShadelabError
-from app.meshes import mesh_from_arrays
 from app.meshes.subdivision import loop_subdivide_creased
 from app.prepared import MeshCache, PreparedScene, prepare_scene
 from app.truth.analytic import TruthImage, file_positions
@@ -33,8 +32,8 @@ def add_subdivided(cache: MeshCache, mesh: str, positions, faces, levels: int,
     its creases of `crease_angle` degrees; returns the finer mesh's spec."""
     fine_spec = f"{mesh}#loop{levels}@{float(crease_angle):g}"
     if fine_spec not in cache.loaded:
-        vertices, fine_faces = loop_subdivide_creased(positions, faces, levels, crease_angle)
-        cache.loaded[fine_spec] = mesh_from_arrays(vertices, fine_faces, None, name=fine_spec)
+        cache.put_arrays(fine_spec, *loop_subdivide_creased(positions, faces, levels,
+                                                            crease_angle))
     return fine_spec
 
 
@@ -47,16 +46,20 @@ def subdivided_scene(prepared: PreparedScene, levels: int) -> PreparedScene:
         raise ShadelabError(f"a {4 ** levels}x finer stand-in of {prepared.face_count:,} faces "
                             f"would have {fine_faces:,} (at most {MAX_STAND_IN_FACES:,})")
     cache = MeshCache()
-    specs = tuple(replace(obj.spec, mesh=add_subdivided(
-        cache, obj.spec.mesh, file_positions(obj), obj.mesh.faces, levels,
-        obj.spec.crease_angle)) for obj in prepared.objects)
-    return prepare_scene(replace(prepared.scene, objects=specs), cache)
+    specs = []
+    for obj in prepared.objects:
+        parts = obj.spec.parts  # a file's parts are objects of their own: each its own mesh
+        named = "-".join(map(str, parts)) if isinstance(parts, tuple) else str(parts)
+        fine_spec = add_subdivided(cache, f"{obj.spec.mesh}#parts{named}", file_positions(obj),
+                                   obj.mesh.faces, levels, obj.spec.crease_angle)
+        specs.append(replace(obj.spec, mesh=fine_spec, parts=(1,)))  # the finer mesh: one part
+    return prepare_scene(replace(prepared.scene, objects=tuple(specs)), cache)
 
 
 def restaged(fine: PreparedScene, prepared: PreparedScene) -> PreparedScene:
     """The stand-in with `prepared`'s current lights, materials and render options (its
     geometry unchanged: `prepared` must have the geometry `fine` was subdivided from)."""
-    specs = tuple(replace(obj.spec, mesh=fine_obj.spec.mesh)
+    specs = tuple(replace(obj.spec, mesh=fine_obj.spec.mesh, parts=fine_obj.spec.parts)
                   for obj, fine_obj in zip(prepared.objects, fine.objects, strict=True))
     objects = tuple(replace(fine_obj, spec=spec)
                     for fine_obj, spec in zip(fine.objects, specs, strict=True))

@@ -15,8 +15,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from app.limits import MAX_SHININESS
-from app.prepared import MeshCache, PreparedScene, prepare_scene
-from app.scene import NORMAL_SOURCES, Light, Material, Scene, SceneObject
+from app.prepared import MeshCache, PreparedScene, object_parts, prepare_scene
+from app.scene import LIGHTING_KINDS, NORMAL_SOURCES, Light, Material, Scene, SceneObject
 from app.shading import MODE_NAMES, SPECULAR_FORMS, SPECULAR_MODELS, TERM_VIEWS
 
 SHININESS_STEP = 1.25  # + and - multiply or divide by this
@@ -172,13 +172,26 @@ class ViewerState:
         return Effect.SCENE
 
     def set_material(self, index: int, **fields) -> Effect:
-        """Edit one object's material (ka, kd, ks as RGB triples, shininess), clamped to the
-        ranges a scene file accepts."""
-        clean = {key: (float(min(MAX_SHININESS, max(0.0, value))) if key == "shininess"
-                       else tuple(max(0.0, float(c)) for c in value))
-                 for key, value in fields.items()}
-        self._edit_objects(index, lambda obj: replace(obj, material=replace(obj.material,
-                                                                            **clean)))
+        """Edit one object's material (ka, kd, ks as RGB triples, shininess, lighting), clamped
+        to the ranges a scene file accepts. A kd replaces the part's vertex colours."""
+        clean = {}
+        for key, value in fields.items():
+            if key == "shininess":
+                clean[key] = float(min(MAX_SHININESS, max(0.0, value)))
+            elif key == "lighting":
+                if value not in LIGHTING_KINDS:
+                    raise ValueError(f"unknown lighting {value!r}")
+                clean[key] = value
+            else:
+                clean[key] = tuple(max(0.0, float(c)) for c in value)
+        colors = {"vertex_colors": False} if "kd" in clean else {}
+        self._edit_objects(index, lambda obj: replace(
+            obj, material=replace(obj.material, **clean), **colors))
+        return Effect.SCENE
+
+    def set_vertex_colors(self, index: int, value: bool) -> Effect:
+        """Whether object `index` draws its part's vertex colours as kd (where it has them)."""
+        self._edit_objects(index, lambda obj: replace(obj, vertex_colors=bool(value)))
         return Effect.SCENE
 
     def set_light(self, index: int, **fields) -> Effect:
@@ -239,7 +252,8 @@ def _turned(light: Light, rotation: np.ndarray, center: np.ndarray) -> Light:
 
 
 def _geometry(obj: SceneObject) -> tuple:
-    return (obj.mesh, obj.normals, obj.crease_angle, obj.translate, obj.rotate, obj.scale)
+    return (obj.mesh, obj.parts, obj.normals, obj.crease_angle, obj.winding, obj.translate,
+            obj.rotate, obj.scale)
 
 
 def restage(prepared: PreparedScene | None, scene: Scene, cache: MeshCache) -> PreparedScene:
@@ -259,9 +273,16 @@ def restage(prepared: PreparedScene | None, scene: Scene, cache: MeshCache) -> P
 def prune(cache: MeshCache, scene: Scene) -> None:
     """Drop cached meshes the scene no longer uses, so sweeping the crease angle or
     dropping file after file does not grow host memory."""
-    wanted = {(obj.mesh, obj.normals, float(obj.crease_angle)) for obj in scene.objects}
-    for key in [k for k in cache.laid_out if k not in wanted]:
+    def used(key: tuple, settings) -> bool:  # an object not yet resolved may use any parts
+        spec, parts, *rest = key
+        return any(obj.mesh == spec and object_parts(obj) in (parts, None)
+                   and settings(obj) == tuple(rest) for obj in scene.objects)
+
+    for key in [k for k in cache.laid_out if not used(k, lambda obj: (
+            obj.normals, float(obj.crease_angle), obj.winding))]:
         del cache.laid_out[key]
+    for key in [k for k in cache.meshes if not used(k, lambda obj: ())]:
+        del cache.meshes[key]
     specs = {obj.mesh for obj in scene.objects}
     for spec in [s for s in cache.loaded if s not in specs]:
         del cache.loaded[spec]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from app import api
-from app.layout import ATTRIBUTES, VERTEX_ATTRIBUTES
+from app.layout import ATTRIBUTES, COLOR_ATTRIBUTES, VERTEX_ATTRIBUTES
 from app.layout.per_mode import MeshLayouts
 from app.layout.shared import NORMAL_MARGIN, build_shared_layout, normals_never_vanish
 from app.shading import MODES
@@ -27,11 +27,23 @@ def test_shared_layout_is_the_prepared_mesh_in_float32_in_its_own_order():
     assert shared.indices.dtype == np.uint32 and not shared.has_face_slot
     assert shared.vertex_count == len(mesh.positions) < MeshLayouts(mesh).provoking.vertex_count
     packed = shared.interleaved()
-    widths = [n for _, n, _ in VERTEX_ATTRIBUTES]
+    # every per-vertex attribute of the one vertex format (the colour only where the mesh has
+    # colours: this one has none), and none of the face slot
+    assert shared.attributes == tuple(a for a in VERTEX_ATTRIBUTES
+                                      if a[0] not in COLOR_ATTRIBUTES)
+    widths = [n for _, n, _ in shared.attributes]
     assert packed.shape == (shared.vertex_count, sum(widths))
-    # every per-vertex attribute of the one vertex format, and none of the face slot
     assert [a[0] for a in VERTEX_ATTRIBUTES] == [a[0] for a in ATTRIBUTES if a[2] == "vertex"]
     assert all(kind == "face" for _, _, kind in ATTRIBUTES if kind != "vertex")
+
+
+def test_a_coloured_mesh_shares_its_colours_too():
+    mesh = sphere_mesh()
+    colors = np.random.default_rng(5).random((len(mesh.positions), 3))
+    shared = build_shared_layout(mesh.__class__(**{**mesh.__dict__, "colors": colors}))
+    assert shared.attributes == VERTEX_ATTRIBUTES
+    np.testing.assert_array_equal(shared.color, colors.astype(np.float32))
+    np.testing.assert_array_equal(shared.interleaved()[:, 6:9], shared.color)
 
 
 def test_shared_layout_copies_nothing_it_can_share():

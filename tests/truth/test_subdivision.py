@@ -12,7 +12,7 @@ from PIL import Image
 
 from app.cli import main as cli_main
 from app.loading import load
-from app.meshes import load_mesh, mesh_from_arrays
+from app.meshes import load_mesh
 from app.meshes.normals import face_geometry
 from app.meshes.subdivision import crease_edges, loop_subdivide_creased, subdivide_once
 from app.meshes.topology import edge_pairs
@@ -222,7 +222,7 @@ def test_non_manifold_and_bow_tie_input_subdivides_with_creases_there(levels):
 def test_the_stand_in_of_a_non_manifold_mesh_is_prepared():
     positions, faces = _fin_and_bow_tie()
     cache = MeshCache()
-    cache.loaded["fin"] = mesh_from_arrays(positions, faces, name="fin")
+    cache.put_arrays("fin", positions, faces)
     scene = Scene(camera=Camera(eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 0.0)),
                   objects=(SceneObject(mesh="fin"),))
     fine = subdivided_scene(prepare_scene(scene, cache), 1)
