@@ -38,8 +38,12 @@ def fitted_object(mesh_spec: str) -> SceneObject:
 
 def ambient_as_diffuse(obj: SceneObject) -> SceneObject:
     """The fitted scene's ka for a resolved object: its kd (1 where vertex colours are its kd,
-    as ka tints them), whatever the file's Ka says (docs/model.md#the-fitted-scene)."""
+    as ka tints them), whatever a Ka the file wrote says; a ka its reader mapped from a format
+    without one (glTF: kd + ks, at most 1) is kept, so a metal (kd = 0) is not black
+    (docs/model.md#the-fitted-scene)."""
     if obj.vertex_colors is None:  # not resolved to its parts yet: nothing taken from a file
+        return obj
+    if obj.ka_mapped and not obj.vertex_colors:
         return obj
     ka = (1.0, 1.0, 1.0) if obj.vertex_colors else obj.material.kd
     return replace(obj, material=replace(obj.material, ka=ka))
@@ -48,7 +52,8 @@ def ambient_as_diffuse(obj: SceneObject) -> SceneObject:
 def fitted_scene(objects, center, radius: float, source: str | None = None) -> Scene:
     """The default scene around `objects` (SceneObjects, or one mesh spec) whose bounding
     sphere is (center, radius): camera framing it, two point lights (a key light and a
-    fill at the camera), the ambient light above; every resolved object's ka is its kd."""
+    fill at the camera), the ambient light above; every resolved object's ka is its kd, or
+    the ka its reader mapped (ambient_as_diffuse)."""
     if isinstance(objects, str):
         objects = (fitted_object(objects),)
     objects = tuple(ambient_as_diffuse(obj) for obj in objects)

@@ -86,6 +86,8 @@ class SceneObject:
     two_sided: bool | str = False  # back faces lit with -N; TWO_SIDED_AUTO: unless closed
     winding: str = "outward"  # outward: a closed mesh wound inwards is reversed; file: as read
     notes: tuple[str, ...] = ()  # what resolving its parts had to say (not a scene-file key)
+    ka_mapped: bool = False  # its ka is the file reader's mapping, not a Ka the file wrote
+    #                          (set by resolving its parts; not a scene-file key)
 
 
 @dataclass(frozen=True)

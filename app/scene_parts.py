@@ -98,11 +98,13 @@ def _with_material(obj: SceneObject, file: MeshFile, numbers: tuple[int, ...],
     if any(part.material != source for part in parts[1:]):
         source = None  # parts of different materials drawn as one: the object's own
     material = obj.material
+    ka_mapped = False
     if source is not None:
         material = replace(material, **{key: getattr(source, key)
                                         for key in obj.material_from_file})
+        ka_mapped = source.ka_mapped and "ka" in obj.material_from_file
     colors = obj.vertex_colors
     if colors is None:
         colors = "kd" in obj.material_from_file and any(p.colors is not None for p in parts)
     return replace(obj, parts=numbers, material=material, material_from_file=frozenset(),
-                   vertex_colors=bool(colors), notes=(*obj.notes, *notes))
+                   vertex_colors=bool(colors), notes=(*obj.notes, *notes), ka_mapped=ka_mapped)

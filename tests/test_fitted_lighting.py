@@ -256,3 +256,41 @@ def test_in_a_scene_file_the_same_plane_keeps_its_ka_0_and_is_black_without_ligh
         for obj in scene.objects))
     frame = api.render(prepare_scene(key_only), "phong", size=SIZE)
     assert frame.color[frame.face >= 0].max() == 0.0
+
+
+def metal_cube_gltf(tmp_path):
+    """A cube whose glTF material gives only a base colour: metallicFactor defaults to 1 (the
+    specification's default), so the mapping gives kd = 0 and ks = the base colour (as in
+    trimesh's mode5.gltf, or a file whose metallic-roughness texture shadelab ignores)."""
+    from tests.meshes.gltf_builder import GltfBuilder
+
+    builder = GltfBuilder()
+    positions, faces = builtin_arrays("builtin:cube")
+    material = builder.material(name="metal", pbrMetallicRoughness={
+        "baseColorFactor": [0.8, 0.3, 0.2, 1.0], "roughnessFactor": 0.5})
+    builder.node(builder.mesh(builder.primitive(positions.astype(np.float32),
+                                                faces.astype(np.uint16).ravel(),
+                                                material=material)))
+    return builder.write_gltf(tmp_path / "metal.gltf")
+
+
+@pytest.mark.parametrize("mode", MODE_NAMES)
+def test_a_metal_keeps_the_ambient_its_format_maps_and_is_not_black(tmp_path, mode):
+    """glTF has no ambient coefficient: its reader maps ka = kd + ks (at most 1), the light
+    from everywhere returned by the diffuse and the specular reflection alike. The fitted
+    scene keeps that ka (ka = kd is for files that write a Ka of their own): a metal, kd = 0,
+    is its base colour dimmed by the ambient light, not black. With ka = kd = 0 every covered
+    pixel away from the key light's highlight would be 0."""
+    from app.meshes.gltf.materials import displayed
+
+    prepared = api.prepare(api.load(metal_cube_gltf(tmp_path)))
+    material = prepared.objects[0].spec.material
+    base = displayed([0.8, 0.3, 0.2])
+    np.testing.assert_allclose(material.kd, 0.0, atol=1e-12)
+    np.testing.assert_allclose(material.ka, base, atol=1e-12)
+    frame = api.render(prepared, mode, size=SIZE)
+    assert np.isfinite(frame.color).all()
+    red = frame.color[frame.face >= 0][:, 0]
+    assert red.size > 1000
+    # ambient alone gives the red channel ka·i_a = base·0.2; float32 rounding is far below 1e-4
+    assert red.min() >= base[0] * AMBIENT[0] - 1e-4, red.min()

@@ -252,11 +252,12 @@ def test_gltf_materials_end_to_end(tmp_path):
     np.testing.assert_allclose(gold.material.kd, base * 0.5, atol=1e-12)
     np.testing.assert_allclose(gold.material.ks, 0.04 * 0.5 + base * 0.5, atol=1e-12)
     assert gold.material.shininess == pytest.approx(shininess_from_roughness(0.4))
-    np.testing.assert_allclose(gold.material.ka, gold.material.kd, atol=0)  # fitted: ka = kd
+    # glTF has no Ka: the reader's ka = kd + ks (at most 1), kept by the fitted scene too
+    mapped_ka = np.minimum(1, base * 0.5 + 0.02 + base * 0.5)
+    np.testing.assert_allclose(gold.material.ka, mapped_ka, atol=1e-12)
     in_a_scene = load(scene_file(tmp_path, '[[object]]\nmesh = "materials.gltf"\n'),
                       MeshCache()).objects[0]
-    np.testing.assert_allclose(in_a_scene.material.ka,
-                               np.minimum(1, base * 0.5 + 0.02 + base * 0.5), atol=1e-12)
+    np.testing.assert_allclose(in_a_scene.material.ka, mapped_ka, atol=1e-12)
     assert unlit.material.lighting == "unlit"
     np.testing.assert_allclose(unlit.material.kd, displayed([0.2, 0.4, 0.8]), atol=1e-12)
     assert painted.vertex_colors and not gold.vertex_colors

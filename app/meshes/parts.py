@@ -33,6 +33,8 @@ class FileMaterial:
     shininess: float  # alpha >= 0
     lighting: str = "full"  # one of LIGHTING_KINDS
     origin: str = ""  # what it was mapped from, e.g. "mtl", "gltf-pbr", "gltf-unlit"
+    ka_mapped: bool = False  # ka is the reader's mapping (the format has no ambient
+    #                          coefficient), not a value the file wrote
 
 
 @dataclass

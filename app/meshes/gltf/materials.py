@@ -100,12 +100,12 @@ class Materials:
         if UNLIT in extensions:
             colour = _rgb(base_shown)
             return (FileMaterial(name, colour, colour, (0.0, 0.0, 0.0), 0.0, "unlit",
-                                 "gltf-unlit"), base, 1.0)
+                                 "gltf-unlit", ka_mapped=True), base, 1.0)
         kd = base_shown * (1 - metallic)
         ks = DIELECTRIC_REFLECTANCE * (1 - metallic) + base_shown * metallic
         return (FileMaterial(name, _rgb(np.minimum(1, kd + ks)), _rgb(kd),
                              _rgb(ks), shininess_from_roughness(roughness), "full",
-                             "gltf-metallic-roughness"), base, 1 - metallic)
+                             "gltf-metallic-roughness", ka_mapped=True), base, 1 - metallic)
 
     def _specular_glossiness(self, name: str, extension: dict, what: str):
         diffuse = np.array(self._factor(extension, "diffuseFactor", 4, (1, 1, 1, 1), what)[:3])
@@ -114,7 +114,7 @@ class Materials:
         kd, ks = displayed(diffuse), displayed(specular)
         return (FileMaterial(name, _rgb(np.minimum(1, kd + ks)), _rgb(kd),
                              _rgb(ks), shininess_from_roughness(1 - glossiness), "full",
-                             "gltf-specular-glossiness"), diffuse, 1.0)
+                             "gltf-specular-glossiness", ka_mapped=True), diffuse, 1.0)
 
     def _factor(self, container: dict, key: str, length: int, default: tuple,
                 what: str) -> tuple[float, ...]:
