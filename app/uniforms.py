@@ -99,6 +99,31 @@ def _light_arrays(prepared: PreparedScene, view: np.ndarray) -> dict[str, np.nda
     }
 
 
+# The lights' intensities that reach the GPU only as products with the material (below).
+_INTENSITIES_ONLY_IN_PRODUCTS = ("u_point_specular", "u_dir_specular")
+
+
+def coefficient_products(material: dict[str, np.ndarray], intensities: dict[str, np.ndarray]
+                         ) -> dict[str, np.ndarray]:
+    """The material-by-light products of the equation, multiplied here once instead of per
+    fragment (docs/scale.md#phong-per-frame): u_ka_ia = ka·i_a and, per light of each kind,
+    u_<kind>_kd_id = kd·i_d and u_<kind>_ks_is = ks·i_s.
+
+    `material`: u_ka, u_kd, u_ks; `intensities`: u_ambient and the lights'
+    u_<kind>_diffuse / u_<kind>_specular ((n, 3); absent: no light of the kind). A float32
+    product of float32 values is correctly rounded, as the GPU's own: the uploaded product has
+    the very bits the program computed when it multiplied the uniforms itself."""
+    ka, kd, ks = (np.asarray(material[name], F32) for name in ("u_ka", "u_kd", "u_ks"))
+    none = np.zeros((0, 3), F32)
+    products = {"u_ka_ia": ka * np.asarray(intensities["u_ambient"], F32)}
+    for kind in ("point", "dir"):
+        i_d = np.asarray(intensities.get(f"u_{kind}_diffuse", none), F32).reshape(-1, 3)
+        i_s = np.asarray(intensities.get(f"u_{kind}_specular", none), F32).reshape(-1, 3)
+        products[f"u_{kind}_kd_id"] = kd * i_d
+        products[f"u_{kind}_ks_is"] = ks * i_s
+    return products
+
+
 def frame_uniforms(prepared: PreparedScene, camera: Camera | None = None,
                    size: tuple[int, int] | None = None, *, term_view: str = "full",
                    show_normals: bool = False) -> FrameUniforms:
@@ -113,22 +138,23 @@ def frame_uniforms(prepared: PreparedScene, camera: Camera | None = None,
     near, far = camera_planes(prepared, camera)
     view = look_at(camera.eye, camera.target, camera.up)
     projection = perspective(camera.fov_y, width / height, near, far)
-    values = {
-        "u_projection": projection.astype(F32),
-        "u_ambient": np.array(scene.ambient, F32),
-        **_light_arrays(prepared, view),
-    }
+    intensities = {"u_ambient": np.array(scene.ambient, F32), **_light_arrays(prepared, view)}
+    values = {"u_projection": projection.astype(F32),
+              **{name: value for name, value in intensities.items()
+                 if name not in _INTENSITIES_ONLY_IN_PRODUCTS}}
     objects = []
     for obj in prepared.objects:
         model_view = view @ obj.model  # float64: camera-relative before rounding to float32
         material = obj.spec.material
+        coefficients = {"u_ka": np.array(material.ka, F32), "u_kd": np.array(material.kd, F32),
+                        "u_ks": np.array(material.ks, F32)}
         objects.append(ObjectUniforms(
             values={
                 "u_model_view": model_view.astype(F32),
                 "u_normal_matrix": normal_matrix(model_view).astype(F32),
-                "u_ka": np.array(material.ka, F32),
-                "u_kd": np.array(material.kd, F32),
-                "u_ks": np.array(material.ks, F32),
+                "u_ka": coefficients["u_ka"],  # with vertex colours: (ka·kd)·i_a per point
+                "u_kd": coefficients["u_kd"],
+                **coefficient_products(coefficients, intensities),
                 "u_shininess": F32(material.shininess),
                 "u_face_offset": np.int32(obj.face_offset),
             },

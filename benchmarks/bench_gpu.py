@@ -123,7 +123,7 @@ class Baseline:
         values = {"u_model_view": obj["u_model_view"].T, "u_projection":
                   uniforms.values["u_projection"].T, "u_normal_matrix": obj["u_normal_matrix"].T,
                   "u_light": uniforms.values["u_point_position_view"][0],
-                  "u_ka": obj["u_ka"], "u_kd": obj["u_kd"], "u_ks": obj["u_ks"],
+                  "u_ka": obj["u_ka"], "u_kd": obj["u_kd"], "u_ks": np.float32(MATERIAL.ks),
                   "u_ambient": uniforms.values["u_ambient"], "u_id": np.ones(3, "f4"),
                   "u_is": np.ones(3, "f4"), "u_shininess": obj["u_shininess"]}
         for name, value in values.items():

@@ -20,8 +20,12 @@
 uniform vec3 u_ambient;        // i_a
 uniform vec3 u_ka;             // material
 uniform vec3 u_kd;
-uniform vec3 u_ks;
 uniform float u_shininess;     // alpha >= 0
+// The material-by-light products, multiplied once on the CPU (app/uniforms.py,
+// coefficient_products: the same float32 rounding as this program's own product), not per
+// fragment (docs/scale.md#phong-per-frame): ka·i_a here, kd·i_d and ks·i_s per light below.
+// With VERTEX_COLORS kd varies over the surface: ka·kd·i_a and kd·i_d are formed per point.
+uniform vec3 u_ka_ia;
 
 // A point light closer to the shaded point than 1e-5 of their distances from the eye is at
 // the point (squared: 1e-10). app/reference/shade.py uses the same constant.
@@ -35,12 +39,14 @@ uniform int u_dir_count;
 #if NUM_POINT_LIGHTS > 0
 uniform vec3 u_point_position_view[NUM_POINT_LIGHTS];
 uniform vec3 u_point_diffuse[NUM_POINT_LIGHTS];    // i_d
-uniform vec3 u_point_specular[NUM_POINT_LIGHTS];   // i_s
+uniform vec3 u_point_kd_id[NUM_POINT_LIGHTS];      // kd·i_d
+uniform vec3 u_point_ks_is[NUM_POINT_LIGHTS];      // ks·i_s
 #endif
 #if NUM_DIR_LIGHTS > 0
 uniform vec3 u_dir_direction_view[NUM_DIR_LIGHTS]; // unit, towards the light
 uniform vec3 u_dir_diffuse[NUM_DIR_LIGHTS];
-uniform vec3 u_dir_specular[NUM_DIR_LIGHTS];
+uniform vec3 u_dir_kd_id[NUM_DIR_LIGHTS];
+uniform vec3 u_dir_ks_is[NUM_DIR_LIGHTS];
 #endif
 
 // Below this d, the stable form evaluates log1p(−d) by its Taylor series (the reference
@@ -87,26 +93,36 @@ float specular_term(vec3 N, vec3 L, vec3 V) {
 }
 
 // One light's diffuse + specular at a point with unit normal N, unit light vector L and unit
-// view vector V (view_defined false when the eye is on the surface: no specular then).
-vec3 light_term(vec3 N, vec3 L, vec3 V, bool view_defined, vec3 i_d, vec3 i_s, vec3 kd) {
+// view vector V (view_defined false when the eye is on the surface: no specular then);
+// kd_id = kd·i_d and ks_is = ks·i_s are the light's products with the material.
+vec3 light_term(vec3 N, vec3 L, vec3 V, bool view_defined, vec3 kd_id, vec3 ks_is) {
     float ln = dot(L, N);
     if (!(ln > 0.0)) return vec3(0.0);              // also excludes NaN
     vec3 result = vec3(0.0);
 #if TERM_DIFFUSE
-    result += kd * i_d * ln;
+    result += kd_id * ln;
 #endif
 #if TERM_SPECULAR
-    if (view_defined) result += u_ks * i_s * specular_term(N, L, V);
+    if (view_defined) result += ks_is * specular_term(N, L, V);
 #endif
     return result;
 }
 
-// The ambient coefficient where the diffuse one is kd: u_ka, tinted by a vertex colour.
-vec3 ambient_coefficient(vec3 kd) {
+// kd·i_d of a light: the uploaded product, or kd·i_d formed here from a vertex colour kd.
+vec3 diffuse_product(vec3 kd, vec3 kd_id, vec3 i_d) {
 #if VERTEX_COLORS
-    return u_ka * kd;
+    return kd * i_d;
 #else
-    return u_ka;
+    return kd_id;
+#endif
+}
+
+// The ambient term ka·i_a: uploaded, or tinted by a vertex colour (ka·kd)·i_a.
+vec3 ambient_term(vec3 kd) {
+#if VERTEX_COLORS
+    return u_ka * kd * u_ambient;
+#else
+    return u_ka_ia;
 #endif
 }
 
@@ -114,7 +130,7 @@ vec3 ambient_coefficient(vec3 kd) {
 vec3 shade(vec3 P, vec3 N, vec3 kd) {
     vec3 I = vec3(0.0);
 #if TERM_AMBIENT
-    I += ambient_coefficient(kd) * u_ambient;
+    I += ambient_term(kd);
 #endif
 #if TERM_DIFFUSE || TERM_SPECULAR
     float p2 = dot(P, P);
@@ -133,8 +149,9 @@ vec3 shade(vec3 P, vec3 N, vec3 kd) {
                                                         u_point_position_view[m]));
         if (t2 > UNDEFINED_LENGTH2 && t2 > at2) {
             vec3 L = to_light * inversesqrt(t2);
-            I += light_term(N, L, V, view_defined, u_point_diffuse[m], u_point_specular[m],
-                            kd);
+            I += light_term(N, L, V, view_defined,
+                            diffuse_product(kd, u_point_kd_id[m], u_point_diffuse[m]),
+                            u_point_ks_is[m]);
         }
     }
 #endif
@@ -143,8 +160,8 @@ vec3 shade(vec3 P, vec3 N, vec3 kd) {
 #if GENERAL
         if (m >= u_dir_count) break;
 #endif
-        I += light_term(N, u_dir_direction_view[m], V, view_defined, u_dir_diffuse[m],
-                        u_dir_specular[m], kd);
+        I += light_term(N, u_dir_direction_view[m], V, view_defined,
+                        diffuse_product(kd, u_dir_kd_id[m], u_dir_diffuse[m]), u_dir_ks_is[m]);
     }
 #endif
 #endif

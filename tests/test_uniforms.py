@@ -53,14 +53,27 @@ def test_lights_are_in_view_space_and_directions_unit():
     assert np.linalg.norm(direction) == pytest.approx(1.0, abs=1e-7)
     assert int(uniforms.values["u_point_count"]) == 1 and int(uniforms.values["u_dir_count"]) == 1
     np.testing.assert_array_equal(uniforms.values["u_point_diffuse"], np.float32([[0.5, 0.6, 0.7]]))
-    np.testing.assert_array_equal(uniforms.values["u_dir_specular"], np.float32([[0.0, 0.5, 1.0]]))
+    assert "u_dir_specular" not in uniforms.values  # reaches the GPU only as ks·i_s
 
 
 def test_material_values_are_per_object():
     values = frame_uniforms(prepared()).objects[0].values
-    np.testing.assert_array_equal(values["u_ks"], np.float32([0.1, 0.2, 0.3]))
+    np.testing.assert_array_equal(values["u_kd"], np.float32(Material().kd))
     assert values["u_shininess"] == np.float32(Material().shininess)
     assert values["u_face_offset"] == 0
+
+
+def test_material_by_light_products_are_the_float32_products_the_gpu_would_form():
+    # Each product is one correctly rounded float32 multiplication of the float32 values, as
+    # the program's own was: the same bits.
+    values = frame_uniforms(prepared()).objects[0].values
+    f32 = np.float32
+    ka, kd, ks = (f32(c) for c in (Material().ka, Material().kd, (0.1, 0.2, 0.3)))
+    np.testing.assert_array_equal(values["u_ka_ia"], ka * f32([0.1] * 3))
+    np.testing.assert_array_equal(values["u_point_kd_id"], [kd * f32([0.5, 0.6, 0.7])])
+    np.testing.assert_array_equal(values["u_point_ks_is"], [ks * f32(LIGHTS[0].specular)])
+    np.testing.assert_array_equal(values["u_dir_ks_is"], [ks * f32([0.0, 0.5, 1.0])])
+    assert all(values[name].dtype == f32 for name in ("u_ka_ia", "u_point_kd_id", "u_dir_ks_is"))
 
 
 def test_fitted_planes_enclose_the_scene_and_given_ones_are_used():

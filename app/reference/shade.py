@@ -52,27 +52,35 @@ class Lighting:
         self.u_ambient = f64("u_ambient", frame_values)
         self.u_ka = f64("u_ka", object_values)
         self.u_kd = f64("u_kd", object_values)
-        self.u_ks = f64("u_ks", object_values)
         self.u_shininess = float(object_values["u_shininess"])
+        # the material-by-light products, as uploaded (app/uniforms.py: coefficient_products)
+        self.u_ka_ia = f64("u_ka_ia", object_values)
         empty = np.zeros((0, 3))
-        get = lambda name: f64(name, frame_values) if name in frame_values else empty  # noqa: E731
+        get = lambda name, values=frame_values: (  # noqa: E731
+            f64(name, values) if name in values else empty)
         self.u_point_position_view = get("u_point_position_view")[:spec.point_lights]
         self.u_point_diffuse = get("u_point_diffuse")[:spec.point_lights]
-        self.u_point_specular = get("u_point_specular")[:spec.point_lights]
+        self.u_point_kd_id = get("u_point_kd_id", object_values)[:spec.point_lights]
+        self.u_point_ks_is = get("u_point_ks_is", object_values)[:spec.point_lights]
         self.u_dir_direction_view = get("u_dir_direction_view")[:spec.dir_lights]
         self.u_dir_diffuse = get("u_dir_diffuse")[:spec.dir_lights]
-        self.u_dir_specular = get("u_dir_specular")[:spec.dir_lights]
+        self.u_dir_kd_id = get("u_dir_kd_id", object_values)[:spec.dir_lights]
+        self.u_dir_ks_is = get("u_dir_ks_is", object_values)[:spec.dir_lights]
 
-    def light_term(self, N, L, V, view_defined, i_d, i_s, kd) -> np.ndarray:
+    def light_term(self, N, L, V, view_defined, kd_id, ks_is) -> np.ndarray:
         ln = dot(L, N)
         lit = ln > 0.0
         result = np.zeros_like(N)
         if self.spec.diffuse:
-            result += kd * i_d * ln[:, None]
+            result += kd_id * ln[:, None]
         if self.spec.specular:
             term = np.where(view_defined, self.specular_term(N, L, V), 0.0)
-            result += (self.u_ks * i_s) * term[:, None]
+            result += ks_is * term[:, None]
         return np.where(lit[:, None], result, 0.0)
+
+    def diffuse_product(self, kd, kd_id, i_d) -> np.ndarray:
+        """kd·i_d of a light: the uploaded product, or formed from a vertex colour kd."""
+        return kd * i_d if self.spec.vertex_colors else kd_id
 
     def specular_term(self, N, L, V) -> np.ndarray:
         """The specular term's factor where L·N > 0, by the scene's specular model: Phong,
@@ -90,9 +98,9 @@ class Lighting:
             return np.where(defined, specular_power(H, N, self.u_shininess, form), 0.0)
         raise ValueError(f"no specular model {self.spec.specular_model!r}")
 
-    def ambient_coefficient(self, kd) -> np.ndarray:
-        """u_ka, tinted by the vertex colour with VERTEX_COLORS."""
-        return self.u_ka * kd if self.spec.vertex_colors else self.u_ka
+    def ambient_term(self, kd) -> np.ndarray:
+        """ka·i_a: uploaded, or tinted by the vertex colour (ka·kd)·i_a with VERTEX_COLORS."""
+        return self.u_ka * kd * self.u_ambient if self.spec.vertex_colors else self.u_ka_ia
 
     def shade(self, P: np.ndarray, N: np.ndarray, kd=None) -> np.ndarray:
         """The equation at view-space points P (M, 3) with unit normals N (M, 3) and diffuse
@@ -100,7 +108,7 @@ class Lighting:
         kd = self.u_kd if kd is None else np.asarray(kd, np.float64)
         I = np.zeros_like(P)  # noqa: E741 - the equation's name
         if self.spec.ambient:
-            I = I + self.ambient_coefficient(kd) * self.u_ambient  # noqa: E741
+            I = I + self.ambient_term(kd)  # noqa: E741
         if not (self.spec.diffuse or self.spec.specular):
             return I
         p2 = dot(P, P)
@@ -115,13 +123,17 @@ class Lighting:
                                                      self.u_point_position_view[m]))
             present = (t2 > UNDEFINED_LENGTH2) & (t2 > at2)
             L = to_light / np.sqrt(np.where(present, t2, 1.0))[:, None]
-            term = self.light_term(N, L, V, view_defined, self.u_point_diffuse[m],
-                                   self.u_point_specular[m], kd)
+            term = self.light_term(
+                N, L, V, view_defined,
+                self.diffuse_product(kd, self.u_point_kd_id[m], self.u_point_diffuse[m]),
+                self.u_point_ks_is[m])
             I += np.where(present[:, None], term, 0.0)
         for m in range(len(self.u_dir_direction_view)):
             L = np.broadcast_to(self.u_dir_direction_view[m], P.shape)
-            I += self.light_term(N, L, V, view_defined, self.u_dir_diffuse[m],
-                                 self.u_dir_specular[m], kd)
+            I += self.light_term(
+                N, L, V, view_defined,
+                self.diffuse_product(kd, self.u_dir_kd_id[m], self.u_dir_diffuse[m]),
+                self.u_dir_ks_is[m])
         return I
 
     def shaded_output(self, P: np.ndarray, N: np.ndarray, kd=None) -> np.ndarray:

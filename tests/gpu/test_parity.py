@@ -175,8 +175,8 @@ def test_the_parity_check_sees_an_unused_uniform_and_an_unproduced_one(active):
     produced = produced_uniforms()
     problems = parity_problems(uniforms, produced | {"u_emissive"})
     assert problems == ["frame_uniforms produces u_emissive, which no program uses"]
-    problems = parity_problems(uniforms, produced - {"u_ks"})
-    assert problems and all("uses u_ks" in p for p in problems)
+    problems = parity_problems(uniforms, produced - {"u_point_ks_is"})
+    assert problems and all("uses u_point_ks_is" in p for p in problems)
 
 
 def test_every_vertex_attribute_is_read_by_some_program(active):

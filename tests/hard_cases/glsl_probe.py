@@ -22,6 +22,7 @@ from app.gpu.shaders import ProgramCache
 from app.reference.shade import Lighting
 from app.resources import shader_dir
 from app.shading import Specialisation
+from app.uniforms import coefficient_products
 
 PROBE_VERT = """#version 330 core
 // One triangle covering the viewport (no vertex buffer: gl_VertexID).
@@ -45,7 +46,8 @@ void main() {
     vec3 b = texelFetch(u_b, texel, 0).xyz;
     vec3 c = texelFetch(u_c, texel, 0).xyz;
 #if PROBE == 1
-    f_out = vec4(light_term(a, b, c, true, vec3(1.0), vec3(1.0), u_kd), 1.0);  // N, L, V
+    // N, L, V; kd·i_d and ks·i_s of PROBE_MATERIAL under unit intensities
+    f_out = vec4(light_term(a, b, c, true, vec3(1.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0)), 1.0);
 #else
     f_out = vec4(shade(a, b, u_kd), 1.0);                                     // P, N
 #endif
@@ -99,6 +101,7 @@ class LightingProbe:
                 program[name].value = unit
         values = {**{k: np.array(v, np.float32) for k, v in PROBE_MATERIAL.items()},
                   "u_ambient": np.ones(3, np.float32), **(uniforms or {})}
+        values.update(coefficient_products(values, values))
         for name, value in values.items():
             if name in program:
                 upload_value(program[name], np.asarray(value))
@@ -125,11 +128,11 @@ class LightingProbe:
 def reference(probe: str, a, b, c=None, *, spec: Specialisation, uniforms=None) -> np.ndarray:
     """The same function in app/reference/shade.py, float64 from the same float32 inputs."""
     frame = {"u_ambient": np.ones(3), **(uniforms or {})}
-    lighting = Lighting(frame, {**PROBE_MATERIAL, "u_shininess": frame.get("u_shininess", 1.0)},
-                        spec)
+    lighting = Lighting(frame, {**PROBE_MATERIAL, "u_shininess": frame.get("u_shininess", 1.0),
+                                **coefficient_products(PROBE_MATERIAL, frame)}, spec)
     a, b = (np.asarray(v, np.float32).astype(np.float64) for v in (a, b))
     if probe == "light_term":
         V = np.asarray(c, np.float32).astype(np.float64)
-        return lighting.light_term(a, b, V, np.ones(len(a), bool), np.ones(3), np.ones(3),
-                                   lighting.u_kd)
+        return lighting.light_term(a, b, V, np.ones(len(a), bool), np.array([1.0, 0.0, 0.0]),
+                                   np.array([0.0, 1.0, 0.0]))
     return lighting.shade(a, b)

@@ -8,9 +8,13 @@ import pytest
 
 from app.reference.shade import UNDEFINED_LENGTH2, Lighting, normalize_or, specular_power
 from app.shading import SPECULAR_FORMS, SPECULAR_MODELS, Specialisation
+from app.uniforms import coefficient_products
 from tests.analytic import equation, unit
 
-MATERIAL = {"u_ka": np.array([0.1, 0.2, 0.3]), "u_kd": np.array([0.6, 0.5, 0.4]),
+# Coefficients and intensities exact in float32 (binary fractions), so the float32
+# material-by-light products the reference reads (app/uniforms.py) are exact and the model
+# below can be held to float64 rounding.
+MATERIAL = {"u_ka": np.array([0.125, 0.25, 0.375]), "u_kd": np.array([0.625, 0.5, 0.375]),
             "u_ks": np.array([0.5, 0.5, 0.5]), "u_shininess": 24.0}
 
 
@@ -24,13 +28,13 @@ def lighting(points, dirs, form="stable", model="phong", **spec):
         frame.update(u_dir_direction_view=np.array([unit(v) for v, _, _ in dirs]),
                      u_dir_diffuse=np.array([d for _, d, _ in dirs]),
                      u_dir_specular=np.array([s for _, _, s in dirs]))
-    return Lighting(frame, MATERIAL, Specialisation(point_lights=len(points),
-                                                    dir_lights=len(dirs), specular_form=form,
-                                                    specular_model=model, **spec))
+    return Lighting(frame, {**MATERIAL, **coefficient_products(MATERIAL, frame)},
+                    Specialisation(point_lights=len(points), dir_lights=len(dirs),
+                                   specular_form=form, specular_model=model, **spec))
 
 
-POINTS = [((1.0, 2.0, 1.0), (0.9, 0.8, 0.7), (1.0, 1.0, 1.0))]
-DIRS = [((-0.3, 0.5, 1.0), (0.2, 0.3, 0.4), (0.5, 0.5, 0.0))]
+POINTS = [((1.0, 2.0, 1.0), (0.875, 0.75, 0.625), (1.0, 1.0, 1.0))]
+DIRS = [((-0.3, 0.5, 1.0), (0.25, 0.3125, 0.375), (0.5, 0.5, 0.0))]
 
 
 @pytest.mark.parametrize("model", SPECULAR_MODELS)
