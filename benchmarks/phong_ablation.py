@@ -1,4 +1,4 @@
-"""Where Phong's per-frame cost over the floor goes: variants of the Phong program, one difference each.
+"""Where Phong's per-frame cost over the floor goes: the Phong program, one difference at a time.
 
     python benchmarks/phong_ablation.py MESH [--floor DIR] [--frames 20] [--warmup 5]
         [--variants NAME ...]
@@ -27,9 +27,11 @@ import statistics
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from math import comb
 from pathlib import Path
 
+import numpy as np
 import scale_frames as sf
 from scale_setup import DEFAULT_FLOOR, mesh_dir, mesh_meta
 
@@ -49,7 +51,7 @@ _FLOOR_ARITHMETIC = """\
     vec3 v = normalize(-v_position_view);
     float d = max(dot(n, l), 0.0);
     float s = d > 0.0 ? pow(max(dot(reflect(-l, n), v), 0.0), u_shininess) : 0.0;
-    write_outputs(u_ka * u_ambient + u_kd * u_point_diffuse[0] * d + u_ks * u_point_specular[0] * s);
+    write_outputs(u_ka_ia + u_point_kd_id[0] * d + u_point_ks_is[0] * s);
 }
 """
 
@@ -58,6 +60,22 @@ _SHADE_CALL = "    write_outputs(shaded_output(v_position_view, normal, kd));\n}
 # name -> (what differs from the shipped program, define overrides, edits (file, old, new))
 VARIANTS: dict[str, tuple[str, dict[str, int], tuple[tuple[str, str, str], ...]]] = {
     "shipped": ("the shipped Phong program", {}, ()),
+    "products-per-fragment": (
+        "ka·i_a, kd·i_d, ks·i_s multiplied per fragment from the raw uniforms (the program "
+        "before they were uploaded; the raw values are written for it)", {},
+        (("lighting.glsl", "uniform vec3 u_ka_ia;\n",
+          "uniform vec3 u_ka_ia;\nuniform vec3 u_ks;\n"),
+         ("lighting.glsl", "uniform vec3 u_point_ks_is[NUM_POINT_LIGHTS];",
+          "uniform vec3 u_point_ks_is[NUM_POINT_LIGHTS];\n"
+          "uniform vec3 u_point_specular[NUM_POINT_LIGHTS];"),
+         ("lighting.glsl", "uniform vec3 u_dir_ks_is[NUM_DIR_LIGHTS];",
+          "uniform vec3 u_dir_ks_is[NUM_DIR_LIGHTS];\n"
+          "uniform vec3 u_dir_specular[NUM_DIR_LIGHTS];"),
+         ("lighting.glsl", "            u_point_ks_is[m]);",
+          "            u_ks * u_point_specular[m]);"),
+         ("lighting.glsl", "u_dir_ks_is[m]);", "u_ks * u_dir_specular[m]);"),
+         ("lighting.glsl", "    return kd_id;\n", "    return kd * i_d;\n"),
+         ("lighting.glsl", "    return u_ka_ia;\n", "    return u_ka * u_ambient;\n"))),
     "no-coincident-test": (
         "no test of a point light at the shaded point", {},
         (("lighting.glsl", "t2 > UNDEFINED_LENGTH2 && t2 > at2", "t2 > UNDEFINED_LENGTH2"),)),
@@ -91,15 +109,8 @@ VARIANTS: dict[str, tuple[str, dict[str, int], tuple[tuple[str, str, str], ...]]
         (("lighting.glsl", "    if (!(ln > 0.0)) return vec3(0.0);              "
           "// also excludes NaN\n    vec3 result = vec3(0.0);",
           "    vec3 result = vec3(0.0);\n    if (ln > 0.0) {"),
-         ("lighting.glsl", "view_defined) result += u_ks * i_s * specular_term(N, L, V);\n#endif\n",
-          "view_defined) result += u_ks * i_s * specular_term(N, L, V);\n#endif\n    }\n"))),
-    "coefficients-premultiplied": (
-        "no material-by-light products per fragment (the op count of kd·i_d, ks·i_s, ka·i_a "
-        "uploaded as uniforms)", {},
-        (("lighting.glsl", "result += kd * i_d * ln;", "result += i_d * ln;"),
-         ("lighting.glsl", "result += u_ks * i_s * specular_term(N, L, V);",
-          "result += i_s * specular_term(N, L, V);"),
-         ("lighting.glsl", "I += ambient_coefficient(kd) * u_ambient;", "I += u_ambient;"))),
+         ("lighting.glsl", "view_defined) result += ks_is * specular_term(N, L, V);\n#endif\n",
+          "view_defined) result += ks_is * specular_term(N, L, V);\n#endif\n    }\n"))),
     "vertex-no-normalize": (
         "the vertex normal not normalised in the vertex shader", {},
         (("phong.vert", "v_normal_view = normalize_or(u_normal_matrix * in_normal, vec3(0.0));",
@@ -113,6 +124,24 @@ VARIANTS: dict[str, tuple[str, dict[str, int], tuple[tuple[str, str, str], ...]]
         "the floor's fragment arithmetic in shadelab's program (no rule, pow)", {},
         (("phong.frag", _SHADE_CALL, _FLOOR_ARITHMETIC),)),
 }
+
+
+# Variants whose program reads the raw coefficients and intensities, which frame_uniforms no
+# longer produces (they reach the shipped program only as products).
+RAW_COEFFICIENTS = {"products-per-fragment"}
+
+
+def with_raw_coefficients(prepared, uniforms):
+    """`uniforms` plus u_ks per object and the lights' u_point_specular / u_dir_specular."""
+    lights = prepared.scene.lights
+    specular = lambda kind: np.array([light.specular for light in lights  # noqa: E731
+                                      if light.kind == kind], np.float32).reshape(-1, 3)
+    values = {**uniforms.values, "u_point_specular": specular("point"),
+              "u_dir_specular": specular("directional")}
+    objects = tuple(replace(obj_uniforms, values={
+        **obj_uniforms.values, "u_ks": np.array(obj.spec.material.ks, np.float32)})
+        for obj_uniforms, obj in zip(uniforms.objects, prepared.objects, strict=True))
+    return replace(uniforms, values=values, objects=objects)
 
 
 class _VariantPrograms(ProgramCache):
@@ -192,6 +221,7 @@ def main() -> int:
             rotation = common.rot_y(common.frame_angle(i))
             scene = sf.turned(prepared, rotation)
             uniforms = frame_uniforms(scene)
+            raw = with_raw_coefficients(scene, uniforms)
             for name in names[i % len(names):] + names[:i % len(names)]:
                 if name == "floor":
                     floor.set_model(rotation)
@@ -203,7 +233,8 @@ def main() -> int:
                 else:
                     engine, mode = engines[name]
                     start = time.perf_counter()
-                    target = engine.draw(scene, uniforms, mode, analysis=False)
+                    target = engine.draw(scene, raw if name in RAW_COEFFICIENTS else uniforms,
+                                         mode, analysis=False)
                     ctx.finish()
                     drawn = time.perf_counter()
                     target.read()
@@ -216,14 +247,15 @@ def main() -> int:
     load_after = os.getloadavg()
     base = times["floor"]
     print(f"{args.mesh}: {meta['faces']} faces, {args.frames} frames a variant, "
-          f"{len(names)} variants taking turns; frame ms median (of it the readback); ratio to the floor's frame "
-          "of the same turn, median [95 % interval]")
+          f"{len(names)} variants taking turns; frame ms median (of it the readback); ratio "
+          "to the floor's frame of the same turn, median [95 % interval]")
     shipped = times.get("shipped")
     for name in names:
         ms = 1000 * statistics.median(times[name])
         ratio = median_interval([a / b for a, b in zip(times[name], base, strict=True)])
         read = 1000 * statistics.median(reads[name])
-        line = f"  {name:26s} {ms:7.2f} ms (read {read:5.2f})  {ratio[0]:.3f} [{ratio[1]:.3f}..{ratio[2]:.3f}]"
+        line = (f"  {name:26s} {ms:7.2f} ms (read {read:5.2f})  "
+                f"{ratio[0]:.3f} [{ratio[1]:.3f}..{ratio[2]:.3f}]")
         if shipped is not None and name not in ("floor", "shipped"):
             own = median_interval([a / b for a, b in zip(times[name], shipped, strict=True)])
             line += f"  to shipped {own[0]:.3f} [{own[1]:.3f}..{own[2]:.3f}]"
