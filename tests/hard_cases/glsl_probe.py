@@ -48,13 +48,15 @@ void main() {
 #if PROBE == 1
     // N, L, V; kd·i_d and ks·i_s of PROBE_MATERIAL under unit intensities
     f_out = vec4(light_term(a, b, c, true, vec3(1.0, 0.0, 0.0), vec3(0.0, 1.0, 0.0)), 1.0);
-#else
+#elif PROBE == 2
     f_out = vec4(shade(a, b, u_kd), 1.0);                                     // P, N
+#else
+    f_out = vec4(a * b, 1.0);  // the float32 product itself (uploaded products, app/uniforms.py)
 #endif
 }
 """
 
-PROBES = {"light_term": 1, "shade": 2}
+PROBES = {"light_term": 1, "shade": 2, "product": 3}
 WIDTH = 256  # samples per row of the data textures
 PROBE_MATERIAL = {"u_ka": (0.0, 0.0, 1.0), "u_kd": (1.0, 0.0, 0.0), "u_ks": (0.0, 1.0, 0.0)}
 
@@ -65,7 +67,7 @@ def _grid(count: int) -> tuple[int, int]:
 
 
 class LightingProbe:
-    """Evaluates light_term(N, L, V) or shade(P, N) per sample on the GPU."""
+    """Evaluates light_term(N, L, V), shade(P, N) or a·b per sample on the GPU."""
 
     def __init__(self, ctx):
         self.ctx = ctx

@@ -108,6 +108,20 @@ def test_blinn_phong_keeps_the_inclusion_rules_and_has_no_term_where_h_is_undefi
             assert result[2, 1] == pytest.approx(1.0, rel=1e-6)
 
 
+def test_the_gpus_float32_product_is_the_correctly_rounded_one(probe):
+    # app/uniforms.py uploads ka·i_a, kd·i_d, ks·i_s multiplied in NumPy float32 instead of
+    # letting every fragment multiply the uniforms: exact only if the GPU's own float32
+    # product is the correctly rounded one, bit for bit, as NumPy's is.
+    rng = np.random.default_rng(11)
+    a = rng.uniform(0.0, 1.0, (4096, 3)).astype(np.float32)
+    b = (rng.uniform(0.0, 1.0, (4096, 3)) * 10.0 ** rng.integers(-3, 4, (4096, 3))
+         ).astype(np.float32)
+    products = probe.run("product", a, b, spec=Specialisation())
+    assert np.isfinite(products).all()
+    assert (products != a.astype(np.float64) * b).any()  # rounding happened: a real check
+    np.testing.assert_array_equal(products, a * b)
+
+
 def test_eye_on_the_surface_gives_no_specular_but_keeps_diffuse_and_ambient(probe):
     # Case 16: P = 0 (the eye on the surface): V is undefined, so no specular; diffuse and
     # ambient do not need V. A point 1e-3 in front is lit fully (control).
