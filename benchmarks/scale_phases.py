@@ -25,13 +25,15 @@ import sys  # noqa: E402
 # phase, module, attribute path. Order is the order of the table bench_scale prints.
 PHASES = (
     ("read", "app.meshes.files", "read_mesh_file"),
-    ("validate", "app.meshes.load", "validated"),
+    ("validate", "app.meshes.mesh_file", "validated"),
     ("weld", "app.meshes.with_normals", "weld_rows"),
+    # closed or open, and the signed volume: edge pairs (handed on to crease grouping) and a
+    # pass of cross products
+    ("orientation", "app.meshes.with_normals", "orientation"),
     ("normals", "app.meshes.with_normals", "vertex_sums"),
     ("normals", "app.meshes.with_normals", "group_normals"),
     ("normals", "app.meshes.with_normals", "unit_rows"),
     ("creases", "app.meshes.with_normals", "crease_groups"),
-    ("creases", "app.meshes.with_normals", "edge_pairs"),
     ("layout", "app.layout.per_mode", "build_layout"),
     ("layout", "app.layout.per_mode", "build_shared_layout"),
     ("layout", "app.layout.per_mode", "normals_never_vanish"),
