@@ -97,9 +97,11 @@ def corner_weights(weighting: str, double_area: np.ndarray, angles: np.ndarray |
     return np.ones((len(double_area), 3))  # "uniform": Gouraud's plain average of unit normals
 
 
-def vertex_sums(positions: np.ndarray, faces: np.ndarray, weighting: str):
+def vertex_sums(positions: np.ndarray, faces: np.ndarray, weighting: str, volume=None):
     """One pass over the faces, block by block: (unit face normals (F, 3), the weighted sum
     of face normals over each vertex's corners (3, V), the total weight per vertex (V,)).
+    `volume` (an app.meshes.orientation.VolumeSum, or None) is given each block's cross
+    products before they are normalised, so a closed mesh's volume costs no second pass.
 
     The face normals are column-major (each axis contiguous, for the crease test's
     gathers). The sums add each vertex's corners in corner order starting from zero, as
@@ -111,6 +113,8 @@ def vertex_sums(positions: np.ndarray, faces: np.ndarray, weighting: str):
     summed = np.zeros((3, vertex_count))
     total = np.zeros(vertex_count)
     for block, cross, (aa, _, ab) in triangle_vector_blocks(positions, faces):
+        if volume is not None:
+            volume.add(faces[block], cross)
         length = double_areas(cross)  # (on the C-ordered scratch rows, as face_geometry)
         cross /= np.where(length > 0, length, 1.0)[:, None]
         normals[block] = cross

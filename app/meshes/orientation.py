@@ -21,29 +21,44 @@ from app.meshes.topology import edge_pairs
 class Orientation:
     watertight: bool  # every edge shared by exactly two faces
     closed: bool  # watertight and consistently wound: encloses a volume
-    signed_volume: float  # the enclosed volume, negative when wound inwards (0 unless closed)
     pairs: tuple  # edge_pairs's (first, second) of the faces as given
 
 
 def orientation(welded_positions: np.ndarray, welded_faces: np.ndarray) -> Orientation:
-    """The faces' topology and, when closed, their volume (block by block: no whole-mesh
-    cross products held)."""
+    """The faces' topology: watertight, closed, and the edge pairs (handed on to crease
+    grouping). The volume of a closed mesh is summed by VolumeSum."""
     first, second, watertight = edge_pairs(welded_faces, len(welded_positions))
     closed = bool(watertight and 2 * len(first) == welded_faces.size)
-    volume = signed_volume(welded_positions, welded_faces) if closed else 0.0
-    return Orientation(bool(watertight), closed, volume, (first, second))
+    return Orientation(bool(watertight), closed, (first, second))
+
+
+class VolumeSum:
+    """Σ p0·(p1 × p2) / 6 about the bounding-box centre (small terms: no cancellation of
+    large coordinates), added block by block from cross products a pass over the faces
+    computes anyway (app/meshes/normals.py vertex_sums), or from its own pass."""
+
+    def __init__(self, positions: np.ndarray):
+        self.positions = positions
+        self.center = (positions.min(axis=0) + positions.max(axis=0)) / 2
+        self.total = 0.0
+
+    def add(self, faces: np.ndarray, cross: np.ndarray) -> None:
+        """Faces' rows and their (not normalised) cross products (p1 - p0) × (p2 - p0)."""
+        # (p0 - c)·((p1 - p0) × (p2 - p0)) = (p0 - c)·((p1 - c) × (p2 - c)): the same sum
+        p0 = np.take(self.positions, faces[:, 0], axis=0) - self.center
+        self.total += float(np.einsum("ij,ij->", p0, cross))
+
+    @property
+    def value(self) -> float:
+        return self.total / 6.0
 
 
 def signed_volume(positions: np.ndarray, faces: np.ndarray) -> float:
-    """Σ p0·(p1 × p2) / 6 about the bounding-box centre (small terms: no cancellation of
-    large coordinates)."""
-    # (p0 - c)·((p1 - p0) × (p2 - p0)) = (p0 - c)·((p1 - c) × (p2 - c)): the same sum
-    center = (positions.min(axis=0) + positions.max(axis=0)) / 2
-    total = 0.0
+    """The enclosed volume of closed faces, negative when they wind inwards."""
+    volume = VolumeSum(positions)
     for block, cross, _ in triangle_vector_blocks(positions, faces):
-        p0 = np.take(positions, faces[block, 0], axis=0) - center
-        total += float(np.einsum("ij,ij->", p0, cross))
-    return total / 6.0
+        volume.add(faces[block], cross)
+    return volume.value
 
 
 def reversed_winding(faces: np.ndarray) -> np.ndarray:

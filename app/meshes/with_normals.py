@@ -12,9 +12,11 @@ from app.errors import ShadelabError
 from app.meshes.mesh_data import INDEX_TYPE, MeshData
 from app.meshes.normals import group_normals, unit_rows, vertex_sums
 from app.meshes.orientation import (
+    VolumeSum,
     normals_follow_winding,
     orientation,
     reversed_winding,
+    signed_volume,
 )
 from app.meshes.topology import crease_groups, weld_rows
 from app.scene import NORMAL_SOURCES, WINDINGS, SceneObject
@@ -90,9 +92,18 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
         if invalid:
             warnings.append(f"{invalid} of {len(file_valid)} file normals are zero-length or "
                             "not finite: recomputed (angle-weighted)")
-    reverse = winding == "outward" and oriented.closed and oriented.signed_volume < 0
+    weighting = "angle" if normals == "file" else normals
+    adopt_file = file_valid is not None and file_valid.all()  # the file's normals everywhere
+    sums, volume = None, 0.0
+    if oriented.closed and adopt_file:
+        volume = signed_volume(welded_positions, welded_faces)
+    elif oriented.closed:  # the normals' face pass sums the volume too: no pass of its own
+        summed_volume = VolumeSum(welded_positions)
+        sums = vertex_sums(welded_positions, welded_faces, weighting, summed_volume)
+        volume = summed_volume.value
+    reverse = winding == "outward" and oriented.closed and volume < 0
     if reverse:
-        warnings.append(f"closed and wound inwards (signed volume {oriented.signed_volume:.3g}):"
+        warnings.append(f"closed and wound inwards (signed volume {volume:.3g}):"
                         " drawn with its winding reversed")
         if file_unit is not None and normals_follow_winding(mesh.positions, mesh_faces,
                                                             file_unit, file_valid):
@@ -100,9 +111,9 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
         mesh_faces = reversed_winding(mesh_faces)
         welded_faces = reversed_winding(welded_faces)
         pairs = None  # the directed edges changed: crease grouping finds them again
-    weighting = "angle" if normals == "file" else normals
+        sums = None  # and the normals are summed again over the reversed faces
 
-    if file_valid is not None and file_valid.all():  # adopt the file's normals everywhere
+    if adopt_file:
         watertight = oriented.watertight
         vertex_id, vertex_first = weld_rows(np.hstack([mesh.positions, file_unit]))
         positions = mesh.positions[vertex_first]
@@ -110,8 +121,10 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
         faces = vertex_id[mesh_faces]
         source, splits = "file", 0
     else:
-        face_normals, vertex_summed, vertex_total = vertex_sums(
-            welded_positions, welded_faces, weighting)
+        if sums is None:
+            sums = vertex_sums(welded_positions, welded_faces, weighting)
+        face_normals, vertex_summed, vertex_total = sums
+        del sums
         group, group_count, watertight, group_vertex = crease_groups(
             welded_faces, face_normals, crease_angle, len(welded_first), pairs)
         group_normal, cancelled = group_normals(
@@ -145,7 +158,7 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     return MeshWithNormals(positions - center, vertex_normals, faces, center, source,
                            len(welded_first), int(splits), bool(watertight), mesh,
                            tuple(warnings), colors=colors, closed=oriented.closed,
-                           signed_volume=oriented.signed_volume,
+                           signed_volume=volume,
                            winding_reversed=reverse, colour_splits=colour_splits)
 
 
