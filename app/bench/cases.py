@@ -141,13 +141,7 @@ FULL = Plan(
     specular_shininess=(32.0, 512.0, 4096.0, 20000.0),
     meshes=("bunny.off", "spot_triangulated.obj"), mesh_loop_levels=2)
 
-QUICK = Plan(
-    name="quick", surfaces=(_limit(SPHERE, 6), _limit(ELLIPSOID, 5), _limit(TORUS, 4)),
-    sizes=((128, 128), (192, 192)), breadth_size=(128, 128),
-    shininess=(8.0, 64.0, 512.0), placements=PLACEMENTS,
-    warmup=1, repeats=1, passes=3, schedules=2,
-    temporal_size=(128, 128), temporal_steps=24,
-    temporal_values={"sphere": 2, "torus": 16},
-    mach_level=1, program_level=4, specular_level=5,
-    specular_shininess=(32.0, 4096.0),
-    meshes=(), mesh_loop_levels=2)
+QUICK = replace(  # the CI-sized run: what differs from the full one
+    FULL, name="quick", surfaces=(_limit(SPHERE, 6), _limit(ELLIPSOID, 5), _limit(TORUS, 4)),
+    sizes=((128, 128), (192, 192)), breadth_size=(128, 128), passes=3,
+    temporal_size=(128, 128), program_level=4, specular_shininess=(32.0, 4096.0), meshes=())
