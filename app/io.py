@@ -13,7 +13,6 @@ from __future__ import annotations
 import io
 import os
 import re
-import secrets
 import shutil
 import stat
 import time
@@ -84,7 +83,8 @@ def _name_max(folder: Path) -> int:
 
 def temporary_name(final: Path) -> str:
     """`.NAME.shadelab-PID-XXXXXXXX.tmp`, NAME cut so the whole stays within NAME_MAX bytes."""
-    tail = f"{TEMP_MARK}{os.getpid()}-{secrets.token_hex(4)}.tmp"
+    # os.urandom is what secrets.token_hex reads, without the hashlib and random it imports
+    tail = f"{TEMP_MARK}{os.getpid()}-{os.urandom(4).hex()}.tmp"
     room = _name_max(final.parent if str(final.parent) else Path(".")) - len(tail) - 2
     name = os.fsencode(final.name)[:max(room, 1)].decode("utf-8", "ignore") or "out"
     return f".{name}.{tail}"

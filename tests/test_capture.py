@@ -179,3 +179,28 @@ def test_render_path_imports_no_window_plotting_or_trimesh_for_builtins(tmp_path
     assert not loaded_from(modules, "moderngl_window", "pyglet", "glfw", "imgui_bundle",
                            "matplotlib", "trimesh", "scipy", "app.viewer")
     assert "moderngl" in modules  # the check sees real imports
+
+
+# What rendering one PLY file to a PNG must not import: other formats' readers, the builtin
+# shapes, trimesh, and the standard library's heavier corners (importlib.metadata pulls in
+# email, zipfile and csv; secrets pulls in hashlib). Each was once imported on this path.
+NOT_FOR_A_PLY_RENDER = ("trimesh", "scipy", "matplotlib", "rich", "moderngl_window", "pyglet",
+                        "imgui_bundle", "app.viewer", "app.meshes.gltf", "app.meshes.readers.obj",
+                        "app.meshes.readers.off", "app.meshes.readers.stl",
+                        "app.meshes.builtins", "app.meshes.bezier_patches",
+                        "app.meshes.parser_errors", "importlib.metadata", "email", "zipfile",
+                        "secrets", "hashlib")
+
+
+def test_rendering_a_ply_file_imports_only_the_ply_reader(tmp_path):
+    ply = tmp_path / "t.ply"
+    ply.write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                   "property float y\nproperty float z\nelement face 1\n"
+                   "property list uchar int vertex_indices\nend_header\n"
+                   "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n")
+    modules = modules_loaded_by(
+        "from app.cli import main\n"
+        f"assert main(['render', r'{ply}', '-o', r'{tmp_path / 't.png'}', '--size', '8x8']) == 0\n",
+        cwd=tmp_path)
+    assert "app.meshes.readers.ply" in modules and "PIL.PngImagePlugin" in modules
+    assert not loaded_from(modules, *NOT_FOR_A_PLY_RENDER)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tomllib
 import zipfile
 
 import pytest
@@ -40,19 +41,21 @@ def test_the_installed_package_finds_its_resources_outside_the_checkout(wheel, t
                     str(site), str(wheel)], check=True, timeout=300)
     code = ("import app, app.resources as r\n"
             "print(app.__file__)\nprint(r.shader_dir())\nprint(r.default_scene_path())\n"
-            "from app.scene_file import load_scene\nload_scene(r.default_scene_path())\n")
+            "from app.scene_file import load_scene\nload_scene(r.default_scene_path())\n"
+            "import sys\nprint(app.__version__, 'importlib.metadata' in sys.modules)\n")
     env = {**os.environ, "PYTHONPATH": str(site)}
     result = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
-    module, shaders, scene = result.stdout.split()
+    module, shaders, scene, version, from_metadata = result.stdout.split()
     assert module.startswith(str(site)) and shaders.startswith(str(site))
     assert scene.startswith(str(site)) and scene.endswith("default.toml")
+    # no pyproject.toml beside an installed package: its version is the package metadata
+    declared = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["version"]
+    assert (version, from_metadata) == (declared, "True")
 
 
-def test_the_version_is_the_package_metadata_and_the_cli_says_it():
-    import tomllib
-
+def test_a_checkout_s_version_is_its_pyproject_s_and_the_cli_says_it():
     import app
     from tests.cli_util import run_cli
 

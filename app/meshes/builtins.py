@@ -54,10 +54,6 @@ SHAPES: dict[str, dict[str, Param]] = {
 }
 
 
-def is_builtin(spec: str) -> bool:
-    return spec.startswith(PREFIX)
-
-
 def builtin_arrays(spec: str) -> tuple[np.ndarray, np.ndarray]:
     """(positions, faces) of a builtin spec; raises ShadelabError naming the spec."""
     name, params = parse_builtin(spec)

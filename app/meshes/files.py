@@ -14,18 +14,8 @@ from pathlib import Path
 
 from app.errors import ShadelabError
 from app.inputs import read_input
-from app.meshes.bezier_patches import PatchError, read_patches
-from app.meshes.ctm import CtmError
 from app.meshes.formats import DRACO, refuse_draco, refuse_unreadable
-from app.meshes.gltf import DracoNeeded, GltfError, GltfUnsupported, read_gltf
-from app.meshes.parser_errors import described
-from app.meshes.parts import RawMesh, single_part
-from app.meshes.polygons import PolygonError
-from app.meshes.readers.errors import FormatError
-from app.meshes.readers.obj import read_obj
-from app.meshes.readers.off import read_off
-from app.meshes.readers.ply import read_ply
-from app.meshes.readers.stl import read_stl
+from app.meshes.parts import RawMesh
 from app.meshes.trimesh_log import captured_log, useful
 
 
@@ -43,22 +33,33 @@ def read_mesh_file(spec: str) -> RawMesh:
             raw = reader(data, path, kind)
         except ShadelabError:
             raise
-        except GltfUnsupported as exc:
-            raise ShadelabError(str(exc), spec) from None
         except MemoryError:
             raise ShadelabError("is too large to load (out of memory)", spec) from None
-        except (FormatError, PolygonError, PatchError, GltfError, CtmError) as exc:
-            raise ShadelabError(f"not a readable {kind.upper()} file: {exc}", spec) from None
-        except FileNotFoundError as exc:  # a glTF/OBJ names a buffer or file beside it
-            raise ShadelabError(f"refers to a file that is not there: {exc.filename or exc}",
-                                spec) from None
         except Exception as exc:  # noqa: BLE001 - a third-party parser fed untrusted bytes
-            raise ShadelabError(f"not a readable {kind.upper()} file: {described(exc, kind)}",
-                                spec) from None
+            raise _reader_error(exc, kind, spec) from None
     if any(DRACO in message for message in messages):
         refuse_draco(spec)
     raw.warnings += useful(messages)
     return raw
+
+
+def _reader_error(exc: Exception, kind: str, spec: str) -> ShadelabError:
+    """What a reader raised, said in one line naming the file. The readers' error types are
+    imported here, on the failure path: reading one format loads no other format's reader."""
+    from app.meshes.bezier_patches import PatchError
+    from app.meshes.ctm import CtmError
+    from app.meshes.gltf import GltfError, GltfUnsupported
+    from app.meshes.parser_errors import described
+    from app.meshes.polygons import PolygonError
+    from app.meshes.readers.errors import FormatError
+
+    if isinstance(exc, GltfUnsupported):
+        return ShadelabError(str(exc), spec)
+    if isinstance(exc, (FormatError, PolygonError, PatchError, GltfError, CtmError)):
+        return ShadelabError(f"not a readable {kind.upper()} file: {exc}", spec)
+    if isinstance(exc, FileNotFoundError):  # a glTF/OBJ names a buffer or file beside it
+        return ShadelabError(f"refers to a file that is not there: {exc.filename or exc}", spec)
+    return ShadelabError(f"not a readable {kind.upper()} file: {described(exc, kind)}", spec)
 
 
 def _file_bytes(path: Path, spec: str) -> bytes:
@@ -69,30 +70,43 @@ def _file_bytes(path: Path, spec: str) -> bytes:
     return data
 
 
-# --- formats ---------------------------------------------------------------------------------
+# --- formats: each reader is imported only when a file of its format is read ---------------
 
 def _read_obj(data: bytes, path: Path, kind: str) -> RawMesh:
+    from app.meshes.readers.obj import read_obj
+
     return read_obj(data, path, str(path))
 
 
 def _read_stl(data: bytes, path: Path, kind: str) -> RawMesh:
+    from app.meshes.readers.stl import read_stl
+
     return read_stl(data, str(path))
 
 
 def _read_off(data: bytes, path: Path, kind: str) -> RawMesh:
+    from app.meshes.readers.off import read_off
+
     return read_off(data, str(path))
 
 
 def _read_ply(data: bytes, path: Path, kind: str) -> RawMesh:
+    from app.meshes.readers.ply import read_ply
+
     return read_ply(data, str(path))
 
 
 def _read_patches(data: bytes, path: Path, kind: str) -> RawMesh:
+    from app.meshes.bezier_patches import read_patches
+    from app.meshes.parts import single_part
+
     positions, faces = read_patches(data)
     return single_part(positions, faces)
 
 
 def _read_gltf(data: bytes, path: Path, kind: str) -> RawMesh:
+    from app.meshes.gltf import DracoNeeded, read_gltf
+
     try:
         return read_gltf(data, path)
     except DracoNeeded:  # decoded by trimesh, with DracoPy

@@ -11,11 +11,11 @@ from app.meshes.mesh_file import MeshFile, builtin_file
 
 def read_mesh_parts(spec: str) -> MeshFile:
     """A mesh file or a builtin ("builtin:torus?major=1"), read but not yet validated."""
-    from app.meshes import builtins as mesh_builtins
-
     if not isinstance(spec, str) or not spec.strip():
         raise ShadelabError(f"a mesh must be a file path or builtin:NAME, got {spec!r}")
-    if mesh_builtins.is_builtin(spec):
+    if spec.startswith("builtin:"):  # (the shapes' module is imported only for a builtin)
+        from app.meshes import builtins as mesh_builtins
+
         return builtin_file(spec, *mesh_builtins.builtin_arrays(spec))
     from app.meshes import files as mesh_files
 
