@@ -30,10 +30,16 @@ PHASES = (
     # closed or open, and the signed volume: edge pairs (handed on to crease grouping) and a
     # pass of cross products
     ("orientation", "app.meshes.with_normals", "orientation"),
+    ("orientation", "app.meshes.orientation", "VolumeSum.__init__"),  # the volume's centre
     ("normals", "app.meshes.with_normals", "vertex_sums"),
     ("normals", "app.meshes.with_normals", "group_normals"),
     ("normals", "app.meshes.with_normals", "unit_rows"),
     ("creases", "app.meshes.with_normals", "crease_groups"),
+    # what with_normals does between its passes: mostly the recentring (bounding box,
+    # positions - centre)
+    ("recentre", "app.meshes.with_normals", "_with_normals"),
+    # what preparing the scene does around its meshes: each object's bounding sphere
+    ("bounds", "app.prepared", "prepare_scene"),
     ("layout", "app.layout.per_mode", "build_layout"),
     ("layout", "app.layout.per_mode", "build_shared_layout"),
     ("layout", "app.layout.per_mode", "normals_never_vanish"),
