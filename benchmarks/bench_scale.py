@@ -5,7 +5,10 @@
 
 Sections (each interleaved: every round runs every contender once, in a rotating order, so
 load drift on a shared machine hits all of them alike; medians with min..max spreads, and the
-load average at the start and end of each section):
+load average at the start and end of each section). Children cache their byte code in the run's
+temporary folder (PYTHONPYCACHEPREFIX, PYTHONDONTWRITEBYTECODE dropped), and each whole-process
+contender runs once untimed first, so no timed run compiles sources a user's install has
+compiled:
 
 whole   One whole process, start to PNG written, per mesh (icospheres of 1,280 to 5.2M faces):
         `shadelab render` on the binary PLY in the floor's scene (one point light, 1024x1024),
@@ -143,6 +146,10 @@ def whole_section(meshes, rounds, floor, peer_python, work, results, before) -> 
         contenders = whole_contenders(mesh, floor, peer_python, work, before)
         runs[mesh] = {name: [] for name in contenders}
         mesh_rounds = min(rounds, 3) if mesh_meta(mesh)["faces"] > BIG_FACES else rounds
+        if mesh == meshes[0]:  # untimed: every contender's byte code cached, files read once
+            for cmd in contenders.values():
+                cmd, code = cmd if isinstance(cmd, tuple) else (cmd, REPO)
+                run_process(cmd, code=code)
         for round_no in range(mesh_rounds):
             names = list(contenders)
             names = names[round_no % len(names):] + names[:round_no % len(names)]
@@ -330,6 +337,11 @@ def main() -> int:
     results: dict = {"machine": machine_line()}
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
+        # Children cache their byte code (here, outside the checkouts), as a user's installed
+        # or checked-out shadelab has its .pyc files: a shell that sets PYTHONDONTWRITEBYTECODE
+        # would bill every process for compiling shadelab's sources (~0.15 s on 2 cores).
+        os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+        os.environ["PYTHONPYCACHEPREFIX"] = str(work / "pycache")
         if "whole" in args.sections:
             ensure_meshes(meshes, floor)
             whole_section(meshes, rounds, floor, args.peer_python, work, results, before)
