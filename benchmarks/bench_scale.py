@@ -181,6 +181,13 @@ def whole_section(meshes, rounds, floor, peer_python, work, results, before) -> 
                 print(f"  {variant:16} {mesh_meta(mesh)['faces']:>10,} faces: time "
                       f"{spread(a['wall'] / b['wall'] for a, b in pairs)}x, memory "
                       f"{spread(a['rss'] / b['rss'] for a, b in pairs)}x")
+    if "shadelab before" in names:
+        print("\nshadelab / shadelab before, paired by round: time, peak memory")
+        for mesh, by_name in runs.items():
+            pairs = list(zip(by_name["shadelab"], by_name["shadelab before"], strict=False))
+            print(f"  {mesh_meta(mesh)['faces']:>10,} faces: time "
+                  f"{spread(a['wall'] / b['wall'] for a, b in pairs)}x, memory "
+                  f"{spread(a['rss'] / b['rss'] for a, b in pairs)}x")
     phases_table(runs, floor)
 
 
