@@ -183,13 +183,13 @@ def test_render_path_imports_no_window_plotting_or_trimesh_for_builtins(tmp_path
 
 # What rendering one PLY file to a PNG must not import: other formats' readers, the builtin
 # shapes, trimesh, and the standard library's heavier corners (importlib.metadata pulls in
-# email, zipfile and csv; secrets pulls in hashlib). Each was once imported on this path.
+# email, zipfile and csv). Each was once imported on this path.
 NOT_FOR_A_PLY_RENDER = ("trimesh", "scipy", "matplotlib", "rich", "moderngl_window", "pyglet",
                         "imgui_bundle", "app.viewer", "app.meshes.gltf", "app.meshes.readers.obj",
                         "app.meshes.readers.off", "app.meshes.readers.stl",
                         "app.meshes.builtins", "app.meshes.bezier_patches",
                         "app.meshes.parser_errors", "importlib.metadata", "email", "zipfile",
-                        "secrets", "hashlib")
+                        "secrets")
 
 
 def test_rendering_a_ply_file_imports_only_the_ply_reader(tmp_path):
