@@ -14,6 +14,7 @@ import numpy as np
 
 from app.layout.build import VERTEX_ATTRIBUTES, BufferArrays
 from app.meshes import MeshWithNormals
+from app.native import passes
 
 # An interpolated normal is safe from vanishing where some direction u has u·n >= this for
 # the unit vertex normals n of its triangle (relative to |u|): every weighted sum of them then
@@ -73,6 +74,9 @@ def normals_never_vanish(layout: SharedLayout) -> bool:
 
     Checked on the float32 normals the GPU receives (float32 rounding, ~1e-7, is far below
     the margin); s = 0, a zero normal or a NaN fails the strict test."""
+    native = passes(layout.face_count)
+    if native is not None:  # the same float32 arithmetic, compiled
+        return native.normals_never_vanish(layout.normal, layout.indices, NORMAL_MARGIN)
     columns = [np.ascontiguousarray(layout.normal[:, axis]) for axis in range(3)]
     margin = np.float32(NORMAL_MARGIN)
     for start in range(0, layout.face_count, BLOCK):

@@ -11,6 +11,7 @@ import numpy as np
 from app.errors import ShadelabError
 from app.limits import MAX_MESH_COORD, MAX_MESH_FACES, MAX_MESH_VERTICES
 from app.meshes.normals import double_areas, triangle_vector_blocks
+from app.native import passes
 
 # A face is degenerate when |e1 x e2| <= this * |e1| |e2| (sin of its angle at rounding level).
 ZERO_AREA_SINE = 8 * np.finfo(np.float64).eps
@@ -55,7 +56,11 @@ def validated(positions, faces, normals, name: str, warnings, colors=None,
     normals = _file_normals(normals, positions.shape, warnings)
     colors = _colors(colors, positions.shape, warnings)
     file_vertices, file_faces = len(positions), len(faces)
-    solid = _nonzero_area(positions, faces)
+    native = passes(len(faces))
+    if native is not None:  # the zero-area test and the used vertices in one compiled pass
+        solid, used = native.solid_faces(positions, faces, ZERO_AREA_SINE)
+    else:
+        solid, used = _nonzero_area(positions, faces), None
     dropped = int((~solid).sum())
     if not solid.any():
         raise ShadelabError(f"all {file_faces} triangles have zero area (total area 0): "
@@ -63,9 +68,10 @@ def validated(positions, faces, normals, name: str, warnings, colors=None,
     if dropped:
         faces = faces[solid]
         warnings.append(f"dropped {dropped} zero-area triangles of {file_faces}")
-    used = np.zeros(len(positions), dtype=bool)
-    for lo in range(0, len(faces), SCATTER_BLOCK):  # blocks: the index casts stay small
-        used[faces[lo:lo + SCATTER_BLOCK]] = True
+    if used is None:
+        used = np.zeros(len(positions), dtype=bool)
+        for lo in range(0, len(faces), SCATTER_BLOCK):  # blocks: the index casts stay small
+            used[faces[lo:lo + SCATTER_BLOCK]] = True
     if not used.all():  # drop vertices no face refers to (keeping their order)
         new_index = (np.cumsum(used) - 1).astype(INDEX_TYPE)
         faces, positions = np.take(new_index, faces), positions[used]

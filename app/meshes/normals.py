@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.meshes.topology import first_occurrence
+from app.native import passes
 
 # A summed normal this short against the total weight behind it has cancelled (to rounding).
 CANCELLED = 1e-12
@@ -103,11 +104,21 @@ def vertex_sums(positions: np.ndarray, faces: np.ndarray, weighting: str, volume
     `volume` (an app.meshes.orientation.VolumeSum, or None) is given each block's cross
     products before they are normalised, so a closed mesh's volume costs no second pass.
 
-    The face normals are column-major (each axis contiguous, for the crease test's
+    The face normals are column-major here (each axis contiguous, for the crease test's
     gathers). The sums add each vertex's corners in corner order starting from zero, as
     np.bincount over the corners does: they are, bit for bit, the group sums of
     group_normals for a vertex whose corners are one group. Corner angles and areas are
-    used block by block and never held for the whole mesh."""
+    used block by block and never held for the whole mesh. Big meshes take the compiled
+    pass (app/native/): the same numbers, the face normals in rows (its own crease test
+    reads a face's three components at once)."""
+    native = passes(len(faces))
+    if native is not None:
+        center = None if volume is None else volume.center
+        normals, summed, total, volume_sum = native.vertex_sums(positions, faces, weighting,
+                                                                center)
+        if volume is not None:
+            volume.total += volume_sum
+        return normals, summed, total
     vertex_count = len(positions)
     normals = np.empty((3, len(faces))).T  # (F, 3), column-major
     summed = np.zeros((3, vertex_count))

@@ -39,7 +39,10 @@ class VolumeSum:
 
     def __init__(self, positions: np.ndarray):
         self.positions = positions
-        self.center = (positions.min(axis=0) + positions.max(axis=0)) / 2
+        # column by column: min(axis=0) over (V, 3) rows is several times slower
+        low = np.array([positions[:, axis].min() for axis in range(3)])
+        high = np.array([positions[:, axis].max() for axis in range(3)])
+        self.center = (low + high) / 2
         self.total = 0.0
 
     def add(self, faces: np.ndarray, cross: np.ndarray) -> None:

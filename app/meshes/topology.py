@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.native import passes
+
 # Unit face normals carry a few ulps of rounding, so coplanar faces can differ by ~1e-15 rad;
 # this keeps crease_angle=0 from splitting them while being far below any visible angle.
 ANGLE_TOLERANCE = 1e-9  # radians
@@ -62,8 +64,12 @@ def edge_pairs(faces: np.ndarray, vertex_count: int):
     Edge c runs from corner c's vertex to the next corner's. Returns (first, second) edge
     ids of every edge shared by exactly two faces in opposite directions (consistently
     wound), first < second, in no particular order; and whether every edge is shared by
-    exactly two faces (watertight).
+    exactly two faces (watertight). Big meshes take the compiled pass (app/native/): the
+    same pairs without a sort.
     """
+    native = passes(len(faces))
+    if native is not None:
+        return native.edge_pairs(faces, vertex_count)
     order, same, backward = sorted_edges(faces, vertex_count)
     watertight = len(order) % 2 == 0 and bool(same[0::2].all()) and not same[1::2].any()
     if watertight:  # every edge a pair, so pairs are sorted positions (0, 1), (2, 3), ...
@@ -209,6 +215,19 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count, pairs=None):
     the groups are exactly the welded vertices. `pairs`: edge_pairs(faces, vertex_count),
     where the caller has it already.
     """
+    native = passes(len(faces))
+    if native is not None:  # the chord test, the rotation and the walk as one compiled pass
+        first, second, watertight = pairs or edge_pairs(faces, vertex_count)
+        corner_vertex = faces.ravel()
+        unsplit = corner_vertex, vertex_count, watertight, np.arange(vertex_count)
+        if crease_angle >= 180.0:
+            return unsplit
+        successor, valence, several, split = native.fans(
+            faces, vertex_count, first, second, face_normals, _chord_limit_squared(crease_angle),
+            WALK_LIMIT)
+        if not split:
+            return unsplit
+        return _split_fans(successor, corner_vertex, valence, several, watertight)
     first, second, watertight = smooth_edge_pairs(faces, face_normals, crease_angle,
                                                   vertex_count, pairs)
     corner_vertex = faces.ravel()
@@ -235,13 +254,18 @@ def smooth_edge_pairs(faces, face_normals, crease_angle, vertex_count, pairs=Non
     first, second, watertight = pairs or edge_pairs(faces, vertex_count)
     if crease_angle >= 180.0:
         return first, second, watertight
-    # angle <= crease  <=>  chord |n1 - n2| <= 2 sin(crease / 2) for unit normals; the chord
-    # (unlike the dot product) is accurate for nearly parallel normals
-    limit = 2 * np.sin(min(np.radians(crease_angle) + ANGLE_TOLERANCE, np.pi) / 2)
-    joined = _within_chord(first, second, face_normals, limit**2)
+    joined = _within_chord(first, second, face_normals, _chord_limit_squared(crease_angle))
     if not joined.all():
         first, second = first[joined], second[joined]
     return first, second, watertight
+
+
+def _chord_limit_squared(crease_angle: float) -> float:
+    """|n1 - n2|^2 of unit normals crease_angle degrees apart (plus ANGLE_TOLERANCE)."""
+    # angle <= crease  <=>  chord |n1 - n2| <= 2 sin(crease / 2) for unit normals; the chord
+    # (unlike the dot product) is accurate for nearly parallel normals
+    limit = 2 * np.sin(min(np.radians(crease_angle) + ANGLE_TOLERANCE, np.pi) / 2)
+    return limit**2
 
 
 def _within_chord(first, second, face_normals, limit_squared) -> np.ndarray:

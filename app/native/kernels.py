@@ -1,0 +1,150 @@
+"""NumPy-facing calls of the compiled passes (prep.c), each standing in for the NumPy code
+named in its docstring, with the same results (tests/meshes/test_native.py pins them).
+
+passes(face_count) is the library where it is loaded and the mesh is big enough to gain from
+it (below MIN_FACES the NumPy code takes milliseconds, and a first use would build the
+library for nothing), else None: callers then run their NumPy code.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+
+import numpy as np
+
+from app.native.library import library
+
+MIN_FACES = 1 << 15
+
+_VOID, _I64, _F64, _I32, _F32, _INT = (ctypes.c_void_p, ctypes.c_int64, ctypes.c_double,
+                                        ctypes.c_int32, ctypes.c_float, ctypes.c_int)
+_SIGNATURES = {  # (result, arguments); every function's last argument is the thread count
+    "sl_solid_faces": (_I64, [_VOID, _VOID, _I64, _F64, _VOID, _VOID, _INT]),
+    "sl_vertex_sums": (None, [_VOID, _VOID, _I64, _I64, _INT, _VOID, _VOID, _VOID, _I64,
+                              _VOID, _VOID, _VOID, _INT]),
+    "sl_edge_pairs": (_I64, [_VOID, _I64, _I64, _VOID, _VOID, _VOID, _VOID, _VOID, _INT]),
+    "sl_fans": (_I64, [_VOID, _I64, _I64, _VOID, _VOID, _I64, _VOID, _F64, _I64, _VOID, _VOID,
+                       _VOID, _VOID, _INT]),
+    "sl_normals_never_vanish": (_I32, [_VOID, _I64, _VOID, _I64, _F32, _INT]),
+}
+WEIGHTINGS = {"angle": 0, "area": 1, "uniform": 2}
+CHUNK = 1 << 17  # faces per step of the normals' pass: its corner weights (3 MB) stay in cache
+VOLUME_BLOCK = 1024  # prep.c's: faces per partial sum of the volume (chunks are rounded up)
+MAX_THREADS = 16  # prep.c's MAX_THREADS
+
+
+def usable_cores() -> int:
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+
+
+class Passes:
+    """The library's functions with their C signatures declared, run on `threads` threads
+    (the results do not depend on how many)."""
+
+    def __init__(self, handle: ctypes.CDLL, threads: int | None = None):
+        for name, (result, arguments) in _SIGNATURES.items():
+            function = getattr(handle, name)
+            function.restype, function.argtypes = result, arguments
+            setattr(self, name, function)
+        self.handle = handle
+        self.threads = max(1, min(threads or usable_cores(), MAX_THREADS))
+
+    def with_threads(self, threads: int) -> Passes:
+        return Passes(self.handle, threads)
+
+    def solid_faces(self, positions, faces, sine):
+        """mesh_data._nonzero_area, and the vertices the solid faces use: (solid, used)."""
+        positions, faces = _rows(positions, np.float64), _rows(faces, np.int32)
+        solid = np.empty(len(faces), dtype=bool)
+        used = np.zeros(len(positions), dtype=bool)
+        self.sl_solid_faces(_at(positions), _at(faces), len(faces), float(sine), _at(solid),
+                            _at(used), self.threads)
+        return solid, used
+
+    def vertex_sums(self, positions, faces, weighting, center=None):
+        """normals.vertex_sums: (face normals (F, 3), sums (3, V), totals (V,), the signed
+        volume's sum (p0 - c)·(a × b) when `center` is given, else None). The sums and
+        totals are views of one (V, 4) array: a vertex's four accumulators share a cache
+        line."""
+        positions, faces = _rows(positions, np.float64), _rows(faces, np.int32)
+        normals = np.empty((len(faces), 3))
+        sums = np.zeros((len(positions), 4))
+        chunk = -(-max(1, min(CHUNK, len(faces))) // VOLUME_BLOCK) * VOLUME_BLOCK
+        weights = np.empty(3 * chunk)
+        volumes = np.empty(-(-len(faces) // VOLUME_BLOCK))
+        volume = ctypes.c_double(0.0)
+        middle = None if center is None else np.ascontiguousarray(center, dtype=np.float64)
+        self.sl_vertex_sums(_at(positions), _at(faces), len(faces), len(positions),
+                            WEIGHTINGS[weighting], _at(normals), _at(sums), _at(weights),
+                            chunk, _at(volumes), None if middle is None else _at(middle),
+                            ctypes.byref(volume), self.threads)
+        return normals, sums[:, :3].T, sums[:, 3], None if center is None else volume.value
+
+    def edge_pairs(self, faces, vertex_count):
+        """topology.edge_pairs: (first, second, watertight), int32, in order of the smaller
+        vertex."""
+        faces = _rows(faces, np.int32)
+        edges = faces.size
+        counts = np.empty(self.threads * (vertex_count + 1), dtype=np.int32)
+        bucket = np.empty(edges, dtype=np.int64)
+        first, second = np.empty(edges // 2, np.int32), np.empty(edges // 2, np.int32)
+        watertight = ctypes.c_int32(0)
+        pairs = self.sl_edge_pairs(_at(faces), len(faces), vertex_count, _at(counts),
+                                   _at(bucket), _at(first), _at(second),
+                                   ctypes.byref(watertight), self.threads)
+        del counts, bucket
+        return first[:pairs].copy(), second[:pairs].copy(), bool(watertight.value)
+
+    def fans(self, faces, vertex_count, first, second, face_normals, limit_squared,
+             walk_limit):
+        """topology's rotation, corner counts and one-fan walk: (successor int32 (3F,),
+        valence intp (V,), several bool (V,), how many are several). limit_squared < 0 joins
+        every pair."""
+        faces = _rows(faces, np.int32)
+        first = np.ascontiguousarray(first, dtype=np.int32)
+        second = np.ascontiguousarray(second, dtype=np.int32)
+        rows = _rows(face_normals, np.float64)
+        successor = np.empty(faces.size, dtype=np.int32)
+        valence = np.empty(vertex_count, dtype=np.int64)
+        several = np.empty(vertex_count, dtype=bool)
+        start = np.empty(vertex_count, dtype=np.int32)
+        count = self.sl_fans(_at(faces), len(faces), vertex_count, _at(first), _at(second),
+                             len(first), _at(rows), float(limit_squared), int(walk_limit),
+                             _at(successor), _at(valence), _at(several), _at(start),
+                             self.threads)
+        return successor, valence.astype(np.intp, copy=False), several, int(count)
+
+    def normals_never_vanish(self, normal, indices, margin) -> bool:
+        """shared.normals_never_vanish on the layout's float32 normals and uint32 indices."""
+        if normal.dtype != np.float32 or normal.strides[1] != 4 or normal.strides[0] % 4:
+            normal = _rows(normal, np.float32)  # rows of three floats, some stride apart
+        indices = _rows(indices, np.uint32)
+        return bool(self.sl_normals_never_vanish(_at(normal), normal.strides[0] // 4,
+                                                 _at(indices), len(indices), float(margin),
+                                                 self.threads))
+
+
+def _rows(array, dtype) -> np.ndarray:
+    return np.ascontiguousarray(array, dtype=dtype)
+
+
+def _at(array: np.ndarray) -> int:
+    return array.ctypes.data
+
+
+def passes(face_count: int) -> Passes | None:
+    if face_count < MIN_FACES:
+        return None
+    return loaded()
+
+
+_LOADED: list = []
+
+
+def loaded() -> Passes | None:
+    """The library's passes, or None where it cannot be built or loaded."""
+    if not _LOADED:
+        handle = library()
+        _LOADED.append(None if handle is None else Passes(handle))
+    return _LOADED[0]

@@ -1,0 +1,476 @@
+/* Mesh preparation's face, edge and corner passes as compiled loops (app/native/kernels.py).
+
+Each function computes what the NumPy code it stands in for computes, bit for bit: the same
+IEEE double operations in the same order, with no fused multiply-add (built with
+-ffp-contract=off) and the same libm atan2 (docs/scale.md#compiled-passes). The one exception
+is the signed volume, a sum whose order NumPy's einsum chooses: only its sign and a rounded
+value are used (it is summed in blocks of faces, the same blocks for any thread count).
+
+Each pass runs on `threads` threads (created and joined within the call: no pool survives
+it, so a process may fork afterwards). Work is split so that the result does not depend on
+the thread count: faces or pairs are split into ranges where each item's result is its own,
+and sums into a vertex are split by vertex range, each thread adding its vertices' corners
+in corner order. No function allocates memory (the threads aside); the caller hands in
+every array, C-contiguous, with the sizes named; indices have been validated
+(0 <= index < vertex count), and 3 * face_count < 2^31. */
+
+#define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <pthread.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PI 3.141592653589793
+#define MAX_THREADS 16
+#define VOLUME_BLOCK 1024 /* faces per partial sum of the signed volume */
+
+/* ---- threads ---------------------------------------------------------------------------- */
+
+typedef void (*work_fn)(void *context, int thread, int threads);
+typedef struct {
+    work_fn work;
+    void *context;
+    int thread, threads;
+} job_t;
+
+static void *run_job(void *argument) {
+    job_t *job = argument;
+    job->work(job->context, job->thread, job->threads);
+    return NULL;
+}
+
+/* work(context, t, n) for t = 0..n-1, t = 0 on the calling thread; a thread that cannot be
+   started runs on the calling thread afterwards (the same result, later). */
+static void in_parallel(int threads, work_fn work, void *context) {
+    if (threads < 1) threads = 1;
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    pthread_t handles[MAX_THREADS];
+    job_t jobs[MAX_THREADS];
+    int started[MAX_THREADS] = {0};
+    for (int t = 1; t < threads; t++) {
+        jobs[t] = (job_t){work, context, t, threads};
+        started[t] = pthread_create(&handles[t], NULL, run_job, &jobs[t]) == 0;
+    }
+    work(context, 0, threads);
+    for (int t = 1; t < threads; t++) {
+        if (started[t]) pthread_join(handles[t], NULL);
+        else work(context, t, threads);
+    }
+}
+
+/* The t-th of n near-equal parts of 0..count. */
+static inline int64_t part(int64_t count, int t, int n) { return count * t / n; }
+
+static inline int32_t next_corner(int64_t corner) {
+    return (int32_t)(corner % 3 == 2 ? corner - 2 : corner + 1);
+}
+
+/* The edge vectors of face f: a = p1 - p0, b = p2 - p0, from (V, 3) rows; c = a x b and
+   its length, summed as np.einsum("ij,ij->i") sums three products: (x^2 + z^2) + y^2. */
+#define EDGES(pos, faces, f)                                                          \
+    const double *p0 = pos + 3 * (int64_t)faces[3 * (f)];                             \
+    const double *p1 = pos + 3 * (int64_t)faces[3 * (f) + 1];                         \
+    const double *p2 = pos + 3 * (int64_t)faces[3 * (f) + 2];                         \
+    double ax = p1[0] - p0[0], ay = p1[1] - p0[1], az = p1[2] - p0[2];                \
+    double bx = p2[0] - p0[0], by = p2[1] - p0[1], bz = p2[2] - p0[2];                \
+    double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;    \
+    double length = sqrt((cx * cx + cz * cz) + cy * cy)
+
+/* ---- validation: zero-area faces --------------------------------------------------------- */
+
+typedef struct {
+    const double *pos;
+    const int32_t *faces;
+    int64_t face_count;
+    double sine;
+    uint8_t *solid, *used;
+    int64_t count[MAX_THREADS];
+} solid_t;
+
+static void solid_part(void *context, int t, int n) {
+    solid_t *c = context;
+    int64_t count = 0;
+    for (int64_t f = part(c->face_count, t, n); f < part(c->face_count, t + 1, n); f++) {
+        EDGES(c->pos, c->faces, f);
+        double aa = ax * ax + ay * ay + az * az, bb = bx * bx + by * by + bz * bz;
+        int keep = (length > c->sine * sqrt(aa * bb)) & (length > 0);
+        c->solid[f] = (uint8_t)keep;
+        if (keep) {
+            for (int k = 0; k < 3; k++)  /* every thread stores the same 1: no order matters */
+                __atomic_store_n(&c->used[c->faces[3 * f + k]], 1, __ATOMIC_RELAXED);
+            count++;
+        }
+    }
+    c->count[t] = count;
+}
+
+/* Faces whose area is non-zero beyond rounding: |a x b| > sine |a| |b| and |a x b| > 0.
+   Writes solid[f] (0 or 1) and used[v] = 1 for the vertices of solid faces (used: zero on
+   entry); returns the count of solid faces. */
+int64_t sl_solid_faces(const double *pos, const int32_t *faces, int64_t face_count,
+                       double sine, uint8_t *solid, uint8_t *used, int threads) {
+    solid_t c = {pos, faces, face_count, sine, solid, used, {0}};
+    in_parallel(threads, solid_part, &c);
+    int64_t count = 0;
+    for (int t = 0; t < MAX_THREADS; t++) count += c.count[t];
+    return count;
+}
+
+/* ---- normals: unit face normals and weighted sums per vertex ----------------------------- */
+
+typedef struct {
+    const double *pos;
+    const int32_t *faces;
+    int64_t face_count, vertex_count;
+    int weighting;
+    double *normals, *sums, *weights, *volumes;
+    const double *center;
+    int64_t chunk, size;  /* the faces chunk .. chunk + size of this step */
+} sums_t;
+
+/* A thread's share of the chunk's faces (whole blocks of VOLUME_BLOCK): unit normals, corner
+   weights, and each block's volume sum. */
+static void faces_part(void *context, int t, int n) {
+    sums_t *c = context;
+    int64_t blocks = (c->size + VOLUME_BLOCK - 1) / VOLUME_BLOCK;
+    int64_t low = c->chunk + VOLUME_BLOCK * part(blocks, t, n);
+    int64_t high = c->chunk + VOLUME_BLOCK * part(blocks, t + 1, n);
+    if (high > c->chunk + c->size) high = c->chunk + c->size;
+    double volume = 0.0;
+    for (int64_t f = low; f < high; f++) {
+        EDGES(c->pos, c->faces, f);
+        if (c->center) {
+            volume += (p0[0] - c->center[0]) * cx + (p0[1] - c->center[1]) * cy
+                      + (p0[2] - c->center[2]) * cz;
+            if ((f + 1) % VOLUME_BLOCK == 0 || f + 1 == high) {
+                c->volumes[f / VOLUME_BLOCK] = volume;
+                volume = 0.0;
+            }
+        }
+        double divisor = length > 0 ? length : 1.0;
+        double *normal = c->normals + 3 * f, *w = c->weights + 3 * (f - c->chunk);
+        normal[0] = cx / divisor;
+        normal[1] = cy / divisor;
+        normal[2] = cz / divisor;
+        if (c->weighting == 0) {  /* the corner angles, as normals._corner_angles */
+            double aa = ax * ax + ay * ay + az * az, ab = ax * bx + ay * by + az * bz;
+            w[0] = atan2(length, ab);
+            w[1] = atan2(length, aa - ab);
+            w[2] = PI - w[0] - w[1];
+            if (!(w[2] >= 0.0)) w[2] = 0.0;  /* np.maximum(x, 0.0); x is never NaN */
+        } else {
+            w[0] = w[1] = w[2] = c->weighting == 1 ? length / 2 : 1.0;
+        }
+    }
+}
+
+/* A thread's vertices: the chunk's corners at them added in corner order. */
+static void corners_part(void *context, int t, int n) {
+    sums_t *c = context;
+    int64_t low = part(c->vertex_count, t, n), high = part(c->vertex_count, t + 1, n);
+    for (int64_t corner = 3 * c->chunk; corner < 3 * (c->chunk + c->size); corner++) {
+        int64_t v = c->faces[corner];
+        if (v < low || v >= high) continue;
+        const double *normal = c->normals + 3 * (corner / 3);
+        double w = c->weights[corner - 3 * c->chunk], *sum = c->sums + 4 * v;
+        sum[0] += w * normal[0];
+        sum[1] += w * normal[1];
+        sum[2] += w * normal[2];
+        sum[3] += w;
+    }
+}
+
+/* The normals' face pass: unit face normals ((F, 3) rows), and each corner's weighted face
+   normal added into its vertex's sums and its weight into the vertex's total, in corner
+   order: sums are (V, 4) rows (x, y, z, total), zero on entry, so that one corner touches
+   one cache line. weighting: 0 angle, 1 area, 2 uniform. Chunk by chunk of `chunk` faces,
+   the threads compute the faces (their corner weights into `weights`, 3 * chunk), then add
+   the corners. With center non-NULL the signed volume's sum (p0 - c) . (a x b) is returned
+   through volume: summed block by block of VOLUME_BLOCK faces into `volumes` (one per
+   block), then the blocks in order, so that it too is the same for any thread count (the
+   chunk is rounded up to whole blocks). */
+void sl_vertex_sums(const double *pos, const int32_t *faces, int64_t face_count,
+                    int64_t vertex_count, int weighting, double *normals, double *sums,
+                    double *weights, int64_t chunk, double *volumes, const double *center,
+                    double *volume, int threads) {
+    sums_t c = {pos, faces, face_count, vertex_count, weighting, normals, sums, weights,
+                volumes, center, 0, 0};
+    chunk = (chunk + VOLUME_BLOCK - 1) / VOLUME_BLOCK * VOLUME_BLOCK;
+    for (c.chunk = 0; c.chunk < face_count; c.chunk += chunk) {
+        c.size = face_count - c.chunk < chunk ? face_count - c.chunk : chunk;
+        in_parallel(threads, faces_part, &c);
+        in_parallel(threads, corners_part, &c);
+    }
+    if (center) {
+        double total = 0.0;
+        for (int64_t b = 0; b < (face_count + VOLUME_BLOCK - 1) / VOLUME_BLOCK; b++)
+            total += volumes[b];
+        *volume = total;
+    }
+}
+
+/* ---- edge pairs -------------------------------------------------------------------------- */
+
+typedef struct {
+    const int32_t *faces;
+    int64_t face_count, vertex_count;
+    int32_t *counts;  /* (threads, V + 1): thread t's edges per smaller vertex, then offsets */
+    int64_t *bucket;
+    int32_t *first, *second;
+    int64_t pairs[MAX_THREADS], out[MAX_THREADS];
+    int32_t twice[MAX_THREADS];
+} pairs_t;
+
+static inline int32_t edge_end(const int32_t *faces, int64_t e) {
+    return faces[e % 3 == 2 ? e - 2 : e + 1];
+}
+
+static void count_part(void *context, int t, int n) {
+    pairs_t *c = context;
+    int32_t *count = c->counts + (int64_t)t * (c->vertex_count + 1);
+    memset(count, 0, sizeof(int32_t) * (size_t)(c->vertex_count + 1));
+    for (int64_t e = 3 * part(c->face_count, t, n); e < 3 * part(c->face_count, t + 1, n);
+         e++) {
+        int32_t a = c->faces[e], b = edge_end(c->faces, e);
+        count[a < b ? a : b]++;
+    }
+}
+
+static void fill_part(void *context, int t, int n) {
+    pairs_t *c = context;
+    int32_t *offset = c->counts + (int64_t)t * (c->vertex_count + 1);
+    for (int64_t e = 3 * part(c->face_count, t, n); e < 3 * part(c->face_count, t + 1, n);
+         e++) {
+        int32_t a = c->faces[e], b = edge_end(c->faces, e);
+        int32_t small = a < b ? a : b, large = a < b ? b : a;
+        /* bits 63..32: the larger vertex; bit 31: a > b (runs backward); 30..0: the id */
+        c->bucket[offset[small]++] = ((int64_t)large << 32) | ((int64_t)(a > b) << 31) | e;
+    }
+}
+
+static int compare_keys(const void *x, const void *y) {
+    int64_t a = *(const int64_t *)x, b = *(const int64_t *)y;
+    return (a > b) - (a < b);
+}
+
+static void match_part(void *context, int t, int n) {
+    pairs_t *c = context;
+    /* the last thread's offsets are each bucket's end; bucket v starts where v - 1 ends */
+    const int32_t *end = c->counts + (int64_t)(n - 1) * (c->vertex_count + 1);
+    int64_t low = part(c->vertex_count, t, n), high = part(c->vertex_count, t + 1, n);
+    int64_t start = low == 0 ? 0 : end[low - 1];
+    int64_t out = start / 2, pairs = 0;  /* each pair takes two entries of the buckets before */
+    int32_t twice = 1;
+    c->out[t] = out;
+    for (int64_t v = low; v < high; v++) {
+        int64_t *keys = c->bucket + start, size = end[v] - start;
+        if (size > 16) {
+            qsort(keys, (size_t)size, sizeof(int64_t), compare_keys);
+        } else {
+            for (int64_t i = 1; i < size; i++) {  /* insertion sort: buckets are short */
+                int64_t key = keys[i], j = i - 1;
+                for (; j >= 0 && keys[j] > key; j--) keys[j + 1] = keys[j];
+                keys[j + 1] = key;
+            }
+        }
+        for (int64_t i = 0; i < size;) {  /* runs of one larger vertex: one undirected edge */
+            int64_t j = i + 1;
+            while (j < size && (keys[j] >> 32) == (keys[i] >> 32)) j++;
+            if (j - i == 2 && ((keys[i] >> 31) & 1) != ((keys[i + 1] >> 31) & 1)) {
+                int32_t e1 = (int32_t)(keys[i] & 0x7fffffff);
+                int32_t e2 = (int32_t)(keys[i + 1] & 0x7fffffff);
+                c->first[out + pairs] = e1 < e2 ? e1 : e2;
+                c->second[out + pairs] = e1 < e2 ? e2 : e1;
+                pairs++;
+            } else if (j - i != 2) {
+                twice = 0;
+            }
+            i = j;
+        }
+        start = end[v];
+    }
+    c->pairs[t] = pairs;
+    c->twice[t] = twice;
+}
+
+/* Edge pairing without a global sort: the directed edges (edge e runs from corner e's vertex
+   to the next corner's) bucketed by their smaller vertex (a counting sort), each bucket
+   sorted by (larger vertex, direction, id), a run of one larger vertex being one undirected
+   edge. Writes each undirected edge shared by exactly two directed edges that run in
+   opposite directions as (first, second), first < second, in order of the smaller vertex;
+   returns their count, and through watertight whether every undirected edge has exactly two
+   directed edges. Scratch: counts (threads * (vertex count + 1)), bucket (3 face_count);
+   first and second hold 3 face_count / 2. */
+int64_t sl_edge_pairs(const int32_t *faces, int64_t face_count, int64_t vertex_count,
+                      int32_t *counts, int64_t *bucket, int32_t *first, int32_t *second,
+                      int32_t *watertight, int threads) {
+    if (threads < 1) threads = 1;
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    pairs_t c = {faces, face_count, vertex_count, counts, bucket, first, second,
+                 {0}, {0}, {0}};
+    in_parallel(threads, count_part, &c);
+    /* thread t's offset into bucket v: all of v - 1's edges, then the threads before t's */
+    int64_t running = 0;
+    for (int64_t v = 0; v < vertex_count; v++) {
+        for (int t = 0; t < threads; t++) {
+            int32_t *count = counts + (int64_t)t * (vertex_count + 1) + v;
+            int32_t here = *count;
+            *count = (int32_t)running;
+            running += here;
+        }
+    }
+    in_parallel(threads, fill_part, &c);  /* thread t's offsets end where t + 1's begin */
+    in_parallel(threads, match_part, &c);
+    int64_t pairs = 0;
+    int32_t twice = 1;
+    for (int t = 0; t < threads; t++) {  /* the threads' runs of pairs, moved together */
+        if (c.out[t] != pairs) {
+            memmove(first + pairs, first + c.out[t], sizeof(int32_t) * (size_t)c.pairs[t]);
+            memmove(second + pairs, second + c.out[t], sizeof(int32_t) * (size_t)c.pairs[t]);
+        }
+        pairs += c.pairs[t];
+        twice &= c.twice[t];
+    }
+    *watertight = twice;
+    return pairs;
+}
+
+/* ---- crease fans ------------------------------------------------------------------------- */
+
+typedef struct {
+    const int32_t *faces;
+    int64_t face_count, vertex_count;
+    const int32_t *first, *second;
+    int64_t pair_count;
+    const double *normals;
+    double limit_squared;
+    int64_t walk_limit;
+    int32_t *successor;
+    int64_t *valence;
+    uint8_t *several;
+    int32_t *start;
+    int64_t split[MAX_THREADS];
+} fans_t;
+
+static void rotation_part(void *context, int t, int n) {
+    fans_t *c = context;
+    int64_t corners = 3 * c->face_count;
+    for (int64_t k = part(corners, t, n); k < part(corners, t + 1, n); k++)
+        c->successor[k] = (int32_t)k;
+}
+
+/* After the identity everywhere (a call of its own: threads split corners and pairs
+   differently); pairs share no corner, so each thread writes only its pairs' corners. */
+static void joined_part(void *context, int t, int n) {
+    fans_t *c = context;
+    for (int64_t p = part(c->pair_count, t, n); p < part(c->pair_count, t + 1, n); p++) {
+        int32_t a = c->first[p], b = c->second[p];
+        if (c->limit_squared >= 0) {  /* the chord test of topology._within_chord */
+            const double *na = c->normals + 3 * (int64_t)(a / 3);
+            const double *nb = c->normals + 3 * (int64_t)(b / 3);
+            double dx = na[0] - nb[0], dy = na[1] - nb[1], dz = na[2] - nb[2];
+            double chord = dx * dx;
+            chord = chord + dy * dy;
+            chord = chord + dz * dz;
+            if (!(chord <= c->limit_squared)) continue;
+        }
+        c->successor[a] = next_corner(b);
+        c->successor[b] = next_corner(a);
+    }
+}
+
+static void walk_part(void *context, int t, int n) {
+    fans_t *c = context;
+    int64_t low = part(c->vertex_count, t, n), high = part(c->vertex_count, t + 1, n);
+    for (int64_t v = low; v < high; v++) c->valence[v] = 0;
+    for (int64_t k = 0; k < 3 * c->face_count; k++) {  /* each thread: its vertices' corners */
+        int64_t v = c->faces[k];
+        if (v < low || v >= high) continue;
+        c->valence[v]++;
+        c->start[v] = (int32_t)k;  /* the last corner of each vertex */
+    }
+    int64_t split = 0;
+    for (int64_t v = low; v < high; v++) {
+        int64_t corner_count = c->valence[v];
+        int one_fan = 0;
+        if (corner_count > 0 && corner_count <= c->walk_limit) {
+            int32_t begin = c->start[v], current = begin;
+            for (int64_t step = 1; step <= corner_count; step++) {
+                current = c->successor[current];
+                if (current == begin) {
+                    one_fan = step == corner_count;
+                    break;
+                }
+            }
+        }
+        c->several[v] = (uint8_t)!one_fan;
+        split += !one_fan;
+    }
+    c->split[t] = split;
+}
+
+/* Crease fans, up to the general search: the rotation about each vertex across the pairs
+   whose faces' unit normals ((F, 3) rows) are within the chord limit (all pairs when
+   limit_squared < 0), each vertex's corner count, and which vertices are not one closed
+   fan (several[v] = 1: more corners than walk_limit, or the walk from its last corner does
+   not return after exactly its corner count). successor: identity where nothing joins.
+   Returns the count of such vertices. Scratch: start (vertex count). */
+int64_t sl_fans(const int32_t *faces, int64_t face_count, int64_t vertex_count,
+                const int32_t *first, const int32_t *second, int64_t pair_count,
+                const double *normals, double limit_squared, int64_t walk_limit,
+                int32_t *successor, int64_t *valence, uint8_t *several, int32_t *start,
+                int threads) {
+    fans_t c = {faces, face_count, vertex_count, first, second, pair_count, normals,
+                limit_squared, walk_limit, successor, valence, several, start, {0}};
+    in_parallel(threads, rotation_part, &c);
+    in_parallel(threads, joined_part, &c);
+    in_parallel(threads, walk_part, &c);
+    int64_t split = 0;
+    for (int t = 0; t < MAX_THREADS; t++) split += c.split[t];
+    return split;
+}
+
+/* ---- the shared layout's vanish check ------------------------------------------------------ */
+
+typedef struct {
+    const float *normal;
+    int64_t stride;
+    const uint32_t *indices;
+    int64_t face_count;
+    float margin;
+    int32_t safe;  /* cleared by any thread that finds a triangle failing */
+} vanish_t;
+
+static void vanish_part(void *context, int t, int n) {
+    vanish_t *c = context;
+    for (int64_t f = part(c->face_count, t, n); f < part(c->face_count, t + 1, n); f++) {
+        if ((f & 4095) == 0 && !__atomic_load_n(&c->safe, __ATOMIC_RELAXED)) return;
+        const float *n0 = c->normal + c->stride * (int64_t)c->indices[3 * f];
+        const float *n1 = c->normal + c->stride * (int64_t)c->indices[3 * f + 1];
+        const float *n2 = c->normal + c->stride * (int64_t)c->indices[3 * f + 2];
+        float s0 = n0[0] + n1[0] + n2[0], s1 = n0[1] + n1[1] + n2[1],
+              s2 = n0[2] + n1[2] + n2[2];
+        float length = sqrtf(s0 * s0 + s1 * s1 + s2 * s2);
+        const float *corner[3] = {n0, n1, n2};
+        for (int k = 0; k < 3; k++) {
+            float dot = corner[k][0] * s0 + corner[k][1] * s1 + corner[k][2] * s2;
+            if (!(dot > c->margin * length)) {
+                __atomic_store_n(&c->safe, 0, __ATOMIC_RELAXED);
+                return;
+            }
+        }
+    }
+}
+
+/* The shared layout's check that no interpolated normal can vanish, on float32 normals
+   (rows `stride` floats apart, as in the interleaved vertex buffer) and uint32 triangles:
+   for each triangle, s = n0 + n1 + n2 and n_k . s > margin |s| for each corner. Returns 1
+   when every triangle passes. */
+int32_t sl_normals_never_vanish(const float *normal, int64_t stride,
+                                const uint32_t *indices, int64_t face_count, float margin,
+                                int threads) {
+    vanish_t c = {normal, stride, indices, face_count, margin, 1};
+    in_parallel(threads, vanish_part, &c);
+    return c.safe;
+}

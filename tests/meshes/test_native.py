@@ -1,0 +1,266 @@
+"""The compiled preparation passes (app/native/) against the NumPy code they stand in for,
+bit for bit, on the meshes of test_fast_paths (every branch: creases, holes, flips, a fin,
+seams, bow-ties, a 40-corner apex, soup) and on hard random geometry; and the build: cached,
+rebuilt for another source, optional (SHADELAB_NATIVE=0, no compiler, an unwritable cache).
+
+The one value not compared bit for bit is the signed volume's sum: NumPy's einsum picks its
+own summation order. Its terms are bounded by |p - c| |a x b| each, so the two sums differ by
+at most ~F ulps of the sum of their magnitudes (a few 1e-16 relative per face; 1e-10 allows
+meshes of a million faces with room to spare).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import app.native.kernels as kernels
+import app.native.library as library
+from app.layout.shared import build_shared_layout, normals_never_vanish
+from app.meshes import mesh_from_arrays, topology, with_normals
+from app.meshes import normals as normals_module
+from app.meshes.mesh_data import ZERO_AREA_SINE, _nonzero_area
+from app.meshes.orientation import VolumeSum
+from tests.meshes.test_fast_paths import CREASES, MESHES, _hard_geometry, _shuffled, _welded
+
+NEVER = 1 << 62  # MIN_FACES that keeps every mesh on the NumPy code
+
+
+@pytest.fixture(scope="module")
+def native():
+    passes = kernels.loaded()
+    if passes is None:
+        pytest.skip("the compiled passes are not available here (no C compiler?): "
+                    "test_the_library_is_built_where_there_is_a_compiler says why")
+    return passes
+
+
+@pytest.fixture
+def switch(native, monkeypatch):
+    """switch(True): every mesh takes the compiled passes; switch(False): none does."""
+    def use(on: bool):
+        monkeypatch.setattr(kernels, "MIN_FACES", 0 if on else NEVER)
+    return use
+
+
+def test_the_library_is_built_where_there_is_a_compiler():
+    if library.compiler() is None:
+        pytest.skip("no C compiler (cc, gcc or $CC) on this machine: the NumPy code runs")
+    assert kernels.loaded() is not None, "a compiler is here, yet the library did not build"
+
+
+@pytest.mark.parametrize("threads, chunk", [(2, 1 << 17), (2, 1), (3, 2048), (16, 1000)])
+def test_the_thread_count_and_the_chunk_change_nothing(native, monkeypatch, threads, chunk):
+    """Threads split faces, pairs and vertex ranges; the sums into a vertex stay in corner
+    order whatever the split, and the volume is summed in fixed blocks of faces, so every
+    result is the one-thread result bit for bit."""
+    # 9,216 faces: nine chunks of 1,024 (a chunk is rounded up to whole volume blocks)
+    positions, faces, vertex_count = _welded(
+        *_shuffled("builtin:torus?sections=96&tube_sections=48", 5))
+    one = native.with_threads(1)
+    many = native.with_threads(threads)
+    for passes, chunk_size in ((one, kernels.CHUNK), (many, chunk)):  # and hard geometry
+        monkeypatch.setattr(kernels, "CHUNK", chunk_size)
+        hard, hard_faces = _hard_geometry(threads, np.int32)
+        passes.result = [passes.solid_faces(hard, hard_faces, ZERO_AREA_SINE),
+                         passes.vertex_sums(positions, faces, "angle", np.zeros(3)),
+                         passes.edge_pairs(faces, vertex_count)]
+        first, second, _ = passes.result[2]
+        passes.result.append(passes.fans(faces, vertex_count, first, second,
+                                         passes.result[1][0], 0.3, topology.WALK_LIMIT))
+    for old, new in zip(one.result, many.result, strict=True):
+        for old_value, new_value in zip(old, new, strict=True):
+            np.testing.assert_array_equal(new_value, old_value)  # the volume's sum too
+
+
+def test_small_meshes_stay_on_numpy(monkeypatch):
+    assert kernels.passes(kernels.MIN_FACES - 1) is None
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("faces_dtype", [np.int32, np.int64])
+def test_zero_area_faces_and_used_vertices(native, seed, faces_dtype):
+    positions, faces = _hard_geometry(seed, faces_dtype)
+    solid, used = native.solid_faces(positions, faces, ZERO_AREA_SINE)
+    np.testing.assert_array_equal(solid, _nonzero_area(positions, faces))
+    expected = np.zeros(len(positions), dtype=bool)
+    expected[faces[solid]] = True
+    np.testing.assert_array_equal(used, expected)
+
+
+@pytest.mark.parametrize("name", MESHES)
+@pytest.mark.parametrize("weighting", ["angle", "area", "uniform"])
+def test_vertex_sums(switch, name, weighting):
+    positions, faces, _ = _welded(*MESHES[name]())
+    results = []
+    for on in (False, True):
+        switch(on)
+        volume = VolumeSum(positions)
+        results.append((normals_module.vertex_sums(positions, faces, weighting, volume),
+                        volume.value))
+    (old, old_volume), (new, new_volume) = results
+    for old_array, new_array in zip(old, new, strict=True):
+        np.testing.assert_array_equal(new_array, old_array)
+    scale = np.abs(positions - volume.center).max() ** 3 * len(faces)
+    assert abs(new_volume - old_volume) <= 1e-10 * scale
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_vertex_sums_on_hard_geometry(switch, seed):
+    positions, faces = _hard_geometry(seed, np.int32)
+    faces = faces[_nonzero_area(positions, faces)]
+    for weighting in ("angle", "area", "uniform"):
+        switch(False)
+        old = normals_module.vertex_sums(positions, faces, weighting)
+        switch(True)
+        new = normals_module.vertex_sums(positions, faces, weighting)
+        for old_array, new_array in zip(old, new, strict=True):
+            np.testing.assert_array_equal(new_array, old_array)
+
+
+def _pairs(first, second):
+    order = np.lexsort((second, first))
+    return np.stack([first[order], second[order]])
+
+
+@pytest.mark.parametrize("name", MESHES)
+def test_edge_pairs(switch, name):
+    _, faces, vertex_count = _welded(*MESHES[name]())
+    switch(False)
+    old_first, old_second, old_watertight = topology.edge_pairs(faces, vertex_count)
+    switch(True)
+    first, second, watertight = topology.edge_pairs(faces, vertex_count)
+    assert watertight == old_watertight
+    assert first.dtype == second.dtype == np.int32
+    assert (first < second).all()
+    np.testing.assert_array_equal(_pairs(first, second), _pairs(old_first, old_second))
+
+
+@pytest.mark.parametrize("name", MESHES)
+def test_crease_groups(switch, name):
+    positions, faces, vertex_count = _welded(*MESHES[name]())
+    face_normals = normals_module.vertex_sums(positions, faces, "angle")[0]
+    for crease in CREASES:
+        switch(False)
+        old = topology.crease_groups(faces, face_normals, crease, vertex_count)
+        switch(True)
+        new = topology.crease_groups(faces, face_normals, crease, vertex_count)
+        np.testing.assert_array_equal(new[0], old[0])
+        assert new[1:3] == old[1:3]
+        np.testing.assert_array_equal(new[3], old[3])
+
+
+def _outward_inward():
+    """A closed mesh wound inwards (drawn reversed) with file normals pointing inwards."""
+    positions, faces = MESHES["icosphere"]()
+    return positions, faces[:, ::-1], -positions / np.linalg.norm(positions, axis=1)[:, None]
+
+
+@pytest.mark.parametrize("name", [*MESHES, "inward"])
+@pytest.mark.parametrize("normals, crease, winding", [
+    ("angle", 30.0, "outward"), ("area", 0.0, "outward"), ("uniform", 180.0, "file"),
+    ("angle", 179.0, "file"), ("file", 60.0, "outward")])
+def test_with_normals_and_the_layout(switch, name, normals, crease, winding):
+    """The whole step, and the shared layout's vanish check, with and without the passes."""
+    if name == "inward":
+        positions, faces, file_normals = _outward_inward()
+    else:
+        (positions, faces), file_normals = MESHES[name](), None
+    results = []
+    for on in (False, True):
+        switch(on)
+        mesh = mesh_from_arrays(positions, faces, file_normals)
+        prepared = with_normals(mesh, normals=normals, crease_angle=crease, winding=winding)
+        results.append((mesh, prepared, normals_never_vanish(build_shared_layout(prepared))))
+    (old_mesh, old, old_safe), (new_mesh, new, new_safe) = results
+    np.testing.assert_array_equal(new_mesh.faces, old_mesh.faces)
+    np.testing.assert_array_equal(new_mesh.positions, old_mesh.positions)
+    for field in ("positions", "normals", "faces", "center"):
+        np.testing.assert_array_equal(getattr(new, field), getattr(old, field))
+    for field in ("normal_source", "welded_vertices", "crease_splits", "watertight", "closed",
+                  "winding_reversed", "warnings"):
+        assert getattr(new, field) == getattr(old, field), field
+    assert new_safe == old_safe
+
+
+def test_the_vanish_check_finds_a_vanishing_normal(switch):
+    """Two faces on one triangle, wound against each other: their vertex normals cancel."""
+    positions = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float)
+    layout = build_shared_layout(with_normals(mesh_from_arrays(
+        positions, np.array([[0, 1, 2], [0, 2, 1]]))))
+    normal = layout.normal.copy()
+    normal[1] = -normal[1]  # one corner opposes the others: s . n1 < 0
+    verdicts = []
+    for on in (False, True):
+        switch(on)
+        verdicts.append(normals_never_vanish(layout))
+        verdicts.append(normals_never_vanish(type(layout)(
+            position=layout.position, normal=normal, indices=layout.indices)))
+    assert verdicts[2:] == verdicts[:2]
+    assert verdicts[1] is False
+
+
+class TestTheBuild:
+    @pytest.fixture(autouse=True)
+    def fresh(self, monkeypatch, tmp_path):
+        """Each test builds into its own cache folder, from nothing loaded."""
+        monkeypatch.setenv("SHADELAB_CACHE_DIR", str(tmp_path / "cache"))
+        monkeypatch.delenv(library.DISABLE, raising=False)
+        library.library.cache_clear()
+        yield
+        library.library.cache_clear()
+
+    def test_it_is_built_once_into_the_cache_and_loaded_from_there(self, tmp_path):
+        if library.compiler() is None:
+            pytest.skip("no C compiler on this machine")
+        assert library.library() is not None
+        built = list((tmp_path / "cache").iterdir())
+        assert [p.name for p in built] == [library.library_path(library.compiler()).name]
+        modified = built[0].stat().st_mtime_ns
+        library.library.cache_clear()
+        assert library.library() is not None
+        assert built[0].stat().st_mtime_ns == modified  # loaded, not built again
+
+    def test_another_source_is_another_file(self, monkeypatch, tmp_path):
+        cc = library.compiler() or "cc"
+        edited = tmp_path / "prep.c"
+        edited.write_bytes(library.SOURCE.read_bytes() + b"\n/* edited */\n")
+        before = library.library_path(cc)
+        monkeypatch.setattr(library, "SOURCE", edited)
+        assert library.library_path(cc) != before
+
+    def test_switched_off_it_is_neither_built_nor_loaded(self, monkeypatch, tmp_path):
+        monkeypatch.setenv(library.DISABLE, "0")
+        assert library.library() is None
+        assert not (tmp_path / "cache").exists()
+
+    def test_without_a_compiler_or_a_cache_folder_numpy_runs(self, monkeypatch, tmp_path):
+        monkeypatch.setattr(library, "compiler", lambda: None)
+        assert library.library() is None
+        library.library.cache_clear()
+        monkeypatch.undo()
+        blocker = tmp_path / "file"
+        blocker.write_text("a file where the cache folder would be")
+        monkeypatch.setenv("SHADELAB_CACHE_DIR", str(blocker / "cache"))
+        monkeypatch.delenv(library.DISABLE, raising=False)
+        assert library.library() is None
+
+    def test_a_failing_compiler_leaves_nothing_behind(self, monkeypatch, tmp_path):
+        monkeypatch.setattr(library, "compiler", lambda: "false")  # exits 1, writes nothing
+        assert library.library() is None
+        assert list((tmp_path / "cache").iterdir()) == []
+
+
+def test_big_meshes_take_the_compiled_passes(switch, monkeypatch):
+    """Every pass is called on the render path once the mesh is big enough (here: always)."""
+    called = []
+    for name in ("solid_faces", "vertex_sums", "edge_pairs", "fans", "normals_never_vanish"):
+        original = getattr(kernels.Passes, name)
+        monkeypatch.setattr(kernels.Passes, name, lambda self, *args, _name=name,
+                            _original=original: called.append(_name) or _original(self, *args))
+    switch(True)
+    positions, faces = MESHES["uv sphere"]()
+    normals_never_vanish(build_shared_layout(with_normals(mesh_from_arrays(positions, faces),
+                                                          crease_angle=30.0)))
+    assert sorted(set(called)) == sorted(["solid_faces", "vertex_sums", "edge_pairs", "fans",
+                                          "normals_never_vanish"])
