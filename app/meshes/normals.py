@@ -170,6 +170,10 @@ def group_normals(group, group_count, positions, faces, weighting, face_normals,
         for axis in range(3):
             np.add.at(summed[axis], groups, weights * normals[row, axis])
         np.add.at(total, groups, weights)
+    native = passes(len(faces))
+    if native is not None:  # the same division, compiled, reading the sums where they are
+        unit, cancelled, count = native.unit_sums(summed.T, total, CANCELLED)
+        return _fallback(unit, cancelled, count, group, face_normals)
     return _unit_sums(np.ascontiguousarray(summed.T), total, group, face_normals)
 
 
@@ -180,7 +184,12 @@ def _unit_sums(summed, total, group, face_normals):
     length = np.sqrt(np.einsum("ij,ij->i", summed, summed))
     cancelled = ~(length > CANCELLED * total)
     summed /= np.where(cancelled, 1.0, length)[:, None]
-    if cancelled.any():
+    return _fallback(summed, cancelled, int(cancelled.sum()), group, face_normals)
+
+
+def _fallback(summed, cancelled, count, group, face_normals):
+    """Cancelled sums take the face normal of their group's first corner."""
+    if count:
         first = first_occurrence(np.asarray(group).ravel(), len(summed))
         summed[cancelled] = face_normals[first[cancelled] // 3]
-    return summed, int(cancelled.sum())
+    return summed, count

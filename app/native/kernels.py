@@ -27,6 +27,7 @@ _SIGNATURES = {  # (result, arguments); every function's last argument is the th
     "sl_fans": (_I64, [_VOID, _I64, _I64, _VOID, _VOID, _I64, _VOID, _F64, _I64, _VOID, _VOID,
                        _VOID, _VOID, _INT]),
     "sl_normals_never_vanish": (_I32, [_VOID, _I64, _VOID, _I64, _F32, _INT]),
+    "sl_unit_sums": (_I64, [_VOID, _I64, _VOID, _I64, _I64, _F64, _VOID, _VOID, _INT]),
 }
 WEIGHTINGS = {"angle": 0, "area": 1, "uniform": 2}
 CHUNK = 1 << 17  # faces per step of the normals' pass: its corner weights (3 MB) stay in cache
@@ -94,7 +95,8 @@ class Passes:
                                    _at(bucket), _at(first), _at(second),
                                    ctypes.byref(watertight), self.threads)
         del counts, bucket
-        return first[:pairs].copy(), second[:pairs].copy(), bool(watertight.value)
+        # views, not copies: a closed mesh pairs every edge, so they are the whole arrays
+        return first[:pairs], second[:pairs], bool(watertight.value)
 
     def fans(self, faces, vertex_count, first, second, face_normals, limit_squared,
              walk_limit):
@@ -115,11 +117,23 @@ class Passes:
                              self.threads)
         return successor, valence.astype(np.intp, copy=False), several, int(count)
 
+    def unit_sums(self, summed, total, cancel):
+        """normals._unit_sums before its fallback: (unit rows (G, 3), cancelled (G,) bool,
+        how many). `summed` is (G, 3) with contiguous components (rows any stride apart: the
+        compiled vertex_sums' (V, 4) rows are read where they are)."""
+        summed, total = _strided_rows(summed), np.asarray(total, dtype=np.float64)
+        if total.strides[0] % 8:
+            total = np.ascontiguousarray(total)
+        unit = np.empty((len(summed), 3))
+        cancelled = np.empty(len(summed), dtype=bool)
+        count = self.sl_unit_sums(_at(summed), summed.strides[0] // 8, _at(total),
+                                  total.strides[0] // 8, len(summed), float(cancel),
+                                  _at(unit), _at(cancelled), self.threads)
+        return unit, cancelled, int(count)
+
     def normals_never_vanish(self, normal, indices, margin) -> bool:
         """shared.normals_never_vanish on the layout's float32 normals and uint32 indices."""
-        if normal.dtype != np.float32 or normal.strides[1] != 4 or normal.strides[0] % 4:
-            normal = _rows(normal, np.float32)  # rows of three floats, some stride apart
-        indices = _rows(indices, np.uint32)
+        normal, indices = _strided_rows(normal, np.float32), _rows(indices, np.uint32)
         return bool(self.sl_normals_never_vanish(_at(normal), normal.strides[0] // 4,
                                                  _at(indices), len(indices), float(margin),
                                                  self.threads))
@@ -127,6 +141,16 @@ class Passes:
 
 def _rows(array, dtype) -> np.ndarray:
     return np.ascontiguousarray(array, dtype=dtype)
+
+
+def _strided_rows(array, dtype=np.float64) -> np.ndarray:
+    """(N, 3) rows of `dtype` whose components are contiguous, the rows any whole number of
+    items apart (a copy only where they are not that)."""
+    array = np.asarray(array)
+    size = np.dtype(dtype).itemsize
+    if array.dtype != dtype or array.strides[1] != size or array.strides[0] % size:
+        array = _rows(array, dtype)
+    return array
 
 
 def _at(array: np.ndarray) -> int:

@@ -474,3 +474,45 @@ int32_t sl_normals_never_vanish(const float *normal, int64_t stride,
     in_parallel(threads, vanish_part, &c);
     return c.safe;
 }
+
+/* ---- unit vertex normals from the sums ----------------------------------------------------- */
+
+typedef struct {
+    const double *sums, *total;
+    int64_t row_stride, total_stride, count;
+    double cancel;
+    double *unit;
+    uint8_t *cancelled;
+    int64_t found[MAX_THREADS];
+} unit_t;
+
+static void unit_part(void *context, int t, int n) {
+    unit_t *c = context;
+    int64_t found = 0;
+    for (int64_t g = part(c->count, t, n); g < part(c->count, t + 1, n); g++) {
+        const double *s = c->sums + c->row_stride * g;
+        double x = s[0], y = s[1], z = s[2];
+        double length = sqrt((x * x + z * z) + y * y);  /* einsum's order, as above */
+        int gone = !(length > c->cancel * c->total[c->total_stride * g]);
+        double divisor = gone ? 1.0 : length;
+        c->unit[3 * g] = x / divisor;
+        c->unit[3 * g + 1] = y / divisor;
+        c->unit[3 * g + 2] = z / divisor;
+        c->cancelled[g] = (uint8_t)gone;
+        found += gone;
+    }
+    c->found[t] = found;
+}
+
+/* normals._unit_sums up to the fallback: each sum (rows `row_stride` doubles apart) divided
+   by its length unless the length is at most cancel * total (cancelled: divided by 1 and
+   marked). Writes (count, 3) rows; returns how many were cancelled. */
+int64_t sl_unit_sums(const double *sums, int64_t row_stride, const double *total,
+                     int64_t total_stride, int64_t count, double cancel, double *unit,
+                     uint8_t *cancelled, int threads) {
+    unit_t c = {sums, total, row_stride, total_stride, count, cancel, unit, cancelled, {0}};
+    in_parallel(threads, unit_part, &c);
+    int64_t found = 0;
+    for (int t = 0; t < MAX_THREADS; t++) found += c.found[t];
+    return found;
+}

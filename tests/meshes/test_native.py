@@ -264,3 +264,19 @@ def test_big_meshes_take_the_compiled_passes(switch, monkeypatch):
                                                           crease_angle=30.0)))
     assert sorted(set(called)) == sorted(["solid_faces", "vertex_sums", "edge_pairs", "fans",
                                           "normals_never_vanish"])
+
+
+def test_cancelled_normals_fall_back_the_same(switch):
+    """Each face drawn twice, wound both ways: every vertex sum cancels, and falls back to
+    the face normal of its first corner."""
+    positions, faces = MESHES["icosphere"]()
+    faces = np.vstack([faces, faces[:, ::-1]])
+    results = []
+    for on in (False, True):
+        switch(on)
+        prepared = with_normals(mesh_from_arrays(positions, faces), normals="uniform",
+                                crease_angle=180.0)
+        results.append(prepared)
+    np.testing.assert_array_equal(results[1].normals, results[0].normals)
+    assert results[1].warnings == results[0].warnings
+    assert any("cancelled" in warning for warning in results[1].warnings)
