@@ -15,6 +15,7 @@ import numpy as np
 
 from app.meshes.normals import triangle_vector_blocks, triangle_vectors
 from app.meshes.topology import edge_pairs
+from app.native import passes
 
 
 @dataclass(frozen=True)
@@ -39,9 +40,7 @@ class VolumeSum:
 
     def __init__(self, positions: np.ndarray):
         self.positions = positions
-        # column by column: min(axis=0) over (V, 3) rows is several times slower
-        low = np.array([positions[:, axis].min() for axis in range(3)])
-        high = np.array([positions[:, axis].max() for axis in range(3)])
+        low, high = bounds(positions)
         self.center = (low + high) / 2
         self.total = 0.0
 
@@ -54,6 +53,17 @@ class VolumeSum:
     @property
     def value(self) -> float:
         return self.total / 6.0
+
+
+def bounds(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high): the per-axis minimum and maximum of (V, 3) finite positions."""
+    native = passes(len(positions))
+    if native is not None:
+        return native.bounds(positions)
+    # column by column: min(axis=0) over (V, 3) rows is several times slower
+    low = np.array([positions[:, axis].min() for axis in range(3)])
+    high = np.array([positions[:, axis].max() for axis in range(3)])
+    return low, high
 
 
 def signed_volume(positions: np.ndarray, faces: np.ndarray) -> float:

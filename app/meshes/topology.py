@@ -29,8 +29,13 @@ def weld_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
     Groups are numbered in order of first occurrence, so the result follows the input order.
     """
-    rows = np.ascontiguousarray(rows + 0.0)  # -0.0 + 0.0 is +0.0: equal positions, equal bits
     count = len(rows)
+    native = passes(count)
+    if native is not None and rows.dtype == np.float64:  # the hashes without a copy first
+        if not _hashes_repeat(native.row_hashes(rows)):
+            identity = np.arange(count)
+            return identity, identity
+    rows = np.ascontiguousarray(rows + 0.0)  # -0.0 + 0.0 is +0.0: equal positions, equal bits
     if not _may_repeat(rows):
         identity = np.arange(count)
         return identity, identity
@@ -54,6 +59,11 @@ def _may_repeat(rows: np.ndarray) -> bool:
     for column in bits.T:  # a few columns; the multiply wraps, as a hash should
         hashed = (hashed ^ column) * np.uint64(0x100000001B3)
         hashed ^= hashed >> np.uint64(29)
+    return _hashes_repeat(hashed)
+
+
+def _hashes_repeat(hashed: np.ndarray) -> bool:
+    """Whether two of the hashes are equal (sorts them in place)."""
     hashed.sort()
     return bool((hashed[1:] == hashed[:-1]).any())
 

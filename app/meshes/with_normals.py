@@ -13,6 +13,7 @@ from app.meshes.mesh_data import INDEX_TYPE, MeshData
 from app.meshes.normals import group_normals, unit_rows, vertex_sums
 from app.meshes.orientation import (
     VolumeSum,
+    bounds,
     normals_follow_winding,
     orientation,
     reversed_winding,
@@ -150,9 +151,7 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     if mesh.colors is not None:
         positions, vertex_normals, faces, colors, colour_splits = _split_by_colour(
             positions, vertex_normals, faces, mesh.colors, mesh_faces)
-    # column by column: min(axis=0) over (V, 3) rows is several times slower
-    low = np.array([positions[:, axis].min() for axis in range(3)])
-    high = np.array([positions[:, axis].max() for axis in range(3)])
+    low, high = bounds(positions)
     center = (low + high) / 2
     faces = faces.astype(INDEX_TYPE, copy=False)
     return MeshWithNormals(positions - center, vertex_normals, faces, center, source,

@@ -1,9 +1,10 @@
 """NumPy-facing calls of the compiled passes (prep.c), each standing in for the NumPy code
 named in its docstring, with the same results (tests/meshes/test_native.py pins them).
 
-passes(face_count) is the library where it is loaded and the mesh is big enough to gain from
-it (below MIN_FACES the NumPy code takes milliseconds, and a first use would build the
-library for nothing), else None: callers then run their NumPy code.
+passes(size) is the library where it is loaded and the pass is big enough to gain from it
+(size: the faces, or the vertices of a per-vertex pass; below MIN_FACES the NumPy code takes
+milliseconds, and a first use would build the library for nothing), else None: callers then
+run their NumPy code.
 """
 
 from __future__ import annotations
@@ -28,6 +29,8 @@ _SIGNATURES = {  # (result, arguments); every function's last argument is the th
                        _VOID, _VOID, _INT]),
     "sl_normals_never_vanish": (_I32, [_VOID, _I64, _VOID, _I64, _F32, _INT]),
     "sl_unit_sums": (_I64, [_VOID, _I64, _VOID, _I64, _I64, _F64, _VOID, _VOID, _INT]),
+    "sl_row_hashes": (None, [_VOID, _I64, _I64, _VOID, _INT]),
+    "sl_bounds": (None, [_VOID, _I64, _VOID, _VOID, _INT]),
 }
 WEIGHTINGS = {"angle": 0, "area": 1, "uniform": 2}
 CHUNK = 1 << 17  # faces per step of the normals' pass: its corner weights (3 MB) stay in cache
@@ -131,6 +134,21 @@ class Passes:
                                   _at(unit), _at(cancelled), self.threads)
         return unit, cancelled, int(count)
 
+    def row_hashes(self, rows):
+        """topology._may_repeat's hashes of (N, K) float64 rows, -0.0 as +0.0 (no copy of
+        the rows to make it so)."""
+        rows = _rows(rows, np.float64)
+        hashed = np.empty(len(rows), dtype=np.uint64)
+        self.sl_row_hashes(_at(rows), len(rows), rows.shape[1], _at(hashed), self.threads)
+        return hashed
+
+    def bounds(self, rows):
+        """(low (3,), high (3,)): the per-axis minimum and maximum of (N, 3) float64 rows."""
+        rows = _rows(rows, np.float64)
+        low, high = np.empty(3), np.empty(3)
+        self.sl_bounds(_at(rows), len(rows), _at(low), _at(high), self.threads)
+        return low, high
+
     def normals_never_vanish(self, normal, indices, margin) -> bool:
         """shared.normals_never_vanish on the layout's float32 normals and uint32 indices."""
         normal, indices = _strided_rows(normal, np.float32), _rows(indices, np.uint32)
@@ -157,8 +175,8 @@ def _at(array: np.ndarray) -> int:
     return array.ctypes.data
 
 
-def passes(face_count: int) -> Passes | None:
-    if face_count < MIN_FACES:
+def passes(size: int) -> Passes | None:
+    if size < MIN_FACES:
         return None
     return loaded()
 

@@ -516,3 +516,75 @@ int64_t sl_unit_sums(const double *sums, int64_t row_stride, const double *total
     for (int t = 0; t < MAX_THREADS; t++) found += c.found[t];
     return found;
 }
+
+/* ---- welding: a hash of each row --------------------------------------------------------- */
+
+typedef struct {
+    const double *rows;
+    int64_t count, columns;
+    uint64_t *hashed;
+} hash_t;
+
+static void hash_part(void *context, int t, int n) {
+    hash_t *c = context;
+    for (int64_t r = part(c->count, t, n); r < part(c->count, t + 1, n); r++) {
+        uint64_t h = 0;
+        for (int64_t k = 0; k < c->columns; k++) {
+            double value = c->rows[c->columns * r + k] + 0.0;  /* -0.0 + 0.0 is +0.0 */
+            uint64_t bits;
+            memcpy(&bits, &value, sizeof bits);
+            h = (h ^ bits) * 0x100000001B3ull;  /* wraps, as a hash should */
+            h ^= h >> 29;
+        }
+        c->hashed[r] = h;
+    }
+}
+
+/* topology._may_repeat's hash of each (count, columns) row of doubles, -0.0 taken as +0.0:
+   equal rows have equal hashes, so distinct hashes prove the rows distinct. */
+void sl_row_hashes(const double *rows, int64_t count, int64_t columns, uint64_t *hashed,
+                   int threads) {
+    hash_t c = {rows, count, columns, hashed};
+    in_parallel(threads, hash_part, &c);
+}
+
+/* ---- bounding box ------------------------------------------------------------------------ */
+
+typedef struct {
+    const double *rows;
+    int64_t count;
+    double low[MAX_THREADS][3], high[MAX_THREADS][3];
+} bounds_t;
+
+static void bounds_part(void *context, int t, int n) {
+    bounds_t *c = context;
+    double low[3] = {INFINITY, INFINITY, INFINITY}, high[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int64_t r = part(c->count, t, n); r < part(c->count, t + 1, n); r++) {
+        for (int k = 0; k < 3; k++) {
+            double value = c->rows[3 * r + k];
+            if (value < low[k]) low[k] = value;
+            if (value > high[k]) high[k] = value;
+        }
+    }
+    memcpy(c->low[t], low, sizeof low);
+    memcpy(c->high[t], high, sizeof high);
+}
+
+/* The per-axis minimum and maximum of (count, 3) finite rows (count >= 1) into low, high;
+   min and max are exact, so these are NumPy's. (-0.0 and +0.0 compare equal: either may be
+   reported, and either gives the same centre.) */
+void sl_bounds(const double *rows, int64_t count, double *low, double *high, int threads) {
+    if (threads > count) threads = (int)count;
+    bounds_t c = {rows, count, {{0}}, {{0}}};
+    in_parallel(threads, bounds_part, &c);
+    for (int k = 0; k < 3; k++) {
+        low[k] = INFINITY;
+        high[k] = -INFINITY;
+    }
+    for (int t = 0; t < (threads < 1 ? 1 : threads); t++) {
+        for (int k = 0; k < 3; k++) {
+            if (c.low[t][k] < low[k]) low[k] = c.low[t][k];
+            if (c.high[t][k] > high[k]) high[k] = c.high[t][k];
+        }
+    }
+}

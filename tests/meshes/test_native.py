@@ -17,7 +17,7 @@ import pytest
 import app.native.kernels as kernels
 import app.native.library as library
 from app.layout.shared import build_shared_layout, normals_never_vanish
-from app.meshes import mesh_from_arrays, topology, with_normals
+from app.meshes import mesh_from_arrays, orientation, topology, with_normals
 from app.meshes import normals as normals_module
 from app.meshes.mesh_data import ZERO_AREA_SINE, _nonzero_area
 from app.meshes.orientation import VolumeSum
@@ -280,3 +280,44 @@ def test_cancelled_normals_fall_back_the_same(switch):
     np.testing.assert_array_equal(results[1].normals, results[0].normals)
     assert results[1].warnings == results[0].warnings
     assert any("cancelled" in warning for warning in results[1].warnings)
+
+
+@pytest.mark.parametrize("columns", [3, 6])
+def test_row_hashes_are_the_numpy_hashes(native, columns):
+    """The weld's proof that no two rows are equal: the same 64-bit hashes, -0.0 as +0.0."""
+    rng = np.random.default_rng(columns)
+    rows = rng.standard_normal((5000, columns))
+    rows[::7, 0] = -0.0
+    rows[1::7, 0] = 0.0
+    rows[:50] = np.round(rows[:50])  # some repeats
+    hashed = native.row_hashes(rows)
+    bits = np.ascontiguousarray(rows + 0.0).view(np.uint64)
+    expected = np.zeros(len(rows), dtype=np.uint64)
+    for column in bits.T:
+        expected = (expected ^ column) * np.uint64(0x100000001B3)
+        expected ^= expected >> np.uint64(29)
+    np.testing.assert_array_equal(hashed, expected)
+    signed_zero = np.array([[0.0, 1.0, 2.0], [-0.0, 1.0, 2.0], [3.0, 4.0, 5.0]])
+    assert native.row_hashes(signed_zero)[0] == native.row_hashes(signed_zero)[1]
+
+
+@pytest.mark.parametrize("name", ["shuffled torus", "soup", "random 3"])
+def test_welds(switch, name):
+    positions, faces = MESHES[name]()
+    results = []
+    for on in (False, True):
+        switch(on)
+        results.append(topology.weld_rows(positions))
+    for old, new in zip(*results, strict=True):
+        np.testing.assert_array_equal(new, old)
+
+
+def test_bounds(switch):
+    positions = np.random.default_rng(5).standard_normal((1000, 3)) * [1.0, 1e-20, 1e20]
+    results = []
+    for on in (False, True):
+        switch(on)
+        results.append(orientation.bounds(positions))
+    for old, new in zip(*results, strict=True):
+        np.testing.assert_array_equal(new, old)
+    np.testing.assert_array_equal(results[1][0], positions.min(axis=0))
