@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.meshes.topology import first_occurrence
+from app.native import passes
 
 # A summed normal this short against the total weight behind it has cancelled (to rounding).
 CANCELLED = 1e-12
@@ -103,11 +104,21 @@ def vertex_sums(positions: np.ndarray, faces: np.ndarray, weighting: str, volume
     `volume` (an app.meshes.orientation.VolumeSum, or None) is given each block's cross
     products before they are normalised, so a closed mesh's volume costs no second pass.
 
-    The face normals are column-major (each axis contiguous, for the crease test's
+    The face normals are column-major here (each axis contiguous, for the crease test's
     gathers). The sums add each vertex's corners in corner order starting from zero, as
     np.bincount over the corners does: they are, bit for bit, the group sums of
     group_normals for a vertex whose corners are one group. Corner angles and areas are
-    used block by block and never held for the whole mesh."""
+    used block by block and never held for the whole mesh. Big meshes take the compiled
+    pass (app/native/): the same numbers, the face normals in rows (its own crease test
+    reads a face's three components at once)."""
+    native = passes(len(faces))
+    if native is not None:
+        center = None if volume is None else volume.center
+        normals, summed, total, volume_sum = native.vertex_sums(positions, faces, weighting,
+                                                                center)
+        if volume is not None:
+            volume.total += volume_sum
+        return normals, summed, total
     vertex_count = len(positions)
     normals = np.empty((3, len(faces))).T  # (F, 3), column-major
     summed = np.zeros((3, vertex_count))
@@ -159,6 +170,10 @@ def group_normals(group, group_count, positions, faces, weighting, face_normals,
         for axis in range(3):
             np.add.at(summed[axis], groups, weights * normals[row, axis])
         np.add.at(total, groups, weights)
+    native = passes(len(faces))
+    if native is not None:  # the same division, compiled, reading the sums where they are
+        unit, cancelled, count = native.unit_sums(summed.T, total, CANCELLED)
+        return _fallback(unit, cancelled, count, group, face_normals)
     return _unit_sums(np.ascontiguousarray(summed.T), total, group, face_normals)
 
 
@@ -169,7 +184,12 @@ def _unit_sums(summed, total, group, face_normals):
     length = np.sqrt(np.einsum("ij,ij->i", summed, summed))
     cancelled = ~(length > CANCELLED * total)
     summed /= np.where(cancelled, 1.0, length)[:, None]
-    if cancelled.any():
+    return _fallback(summed, cancelled, int(cancelled.sum()), group, face_normals)
+
+
+def _fallback(summed, cancelled, count, group, face_normals):
+    """Cancelled sums take the face normal of their group's first corner."""
+    if count:
         first = first_occurrence(np.asarray(group).ravel(), len(summed))
         summed[cancelled] = face_normals[first[cancelled] // 3]
-    return summed, int(cancelled.sum())
+    return summed, count
