@@ -10,6 +10,7 @@ import time
 import numpy as np
 
 from app.machine import cpu_name, usable_cores
+from app.native import status as native_status
 
 
 def median_time(run, repeats: int, warmup: int = 1) -> float:
@@ -27,4 +28,5 @@ def median_time(run, repeats: int, warmup: int = 1) -> float:
 def machine_line() -> str:
     return (f"machine: {cpu_name()}; {os.cpu_count()} cores, {usable_cores()} usable; "
             f"LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', '(default)')}; Python "
-            f"{platform.python_version()}, NumPy {np.__version__}")
+            f"{platform.python_version()}, NumPy {np.__version__}; preparation: "
+            f"{native_status()}")

@@ -14,7 +14,8 @@ import os
 
 import numpy as np
 
-from app.native.library import library
+from app.machine import usable_cores
+from app.native.library import DISABLE, compiler, library
 
 MIN_FACES = 1 << 15
 
@@ -36,10 +37,6 @@ WEIGHTINGS = {"angle": 0, "area": 1, "uniform": 2}
 CHUNK = 1 << 17  # faces per step of the normals' pass: its corner weights (3 MB) stay in cache
 VOLUME_BLOCK = 1024  # prep.c's: faces per partial sum of the volume (chunks are rounded up)
 MAX_THREADS = 16  # prep.c's MAX_THREADS
-
-
-def usable_cores() -> int:
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
 
 
 class Passes:
@@ -190,3 +187,15 @@ def loaded() -> Passes | None:
         handle = library()
         _LOADED.append(None if handle is None else Passes(handle))
     return _LOADED[0]
+
+
+def status() -> str:
+    """In words, for a benchmark's record: which code prepares big meshes here, and why."""
+    passes = loaded()
+    if passes is not None:
+        return f"compiled passes, {passes.threads} threads"
+    if os.environ.get(DISABLE) == "0":
+        return f"NumPy ({DISABLE}=0)"
+    if compiler() is None:
+        return "NumPy (no C compiler)"
+    return "NumPy (the compiled passes did not build or load)"

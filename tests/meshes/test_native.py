@@ -321,3 +321,17 @@ def test_bounds(switch):
     for old, new in zip(*results, strict=True):
         np.testing.assert_array_equal(new, old)
     np.testing.assert_array_equal(results[1][0], positions.min(axis=0))
+
+
+def test_the_status_says_which_code_prepares(monkeypatch):
+    monkeypatch.setattr(kernels, "_LOADED", [None])
+    monkeypatch.setenv(library.DISABLE, "0")
+    assert kernels.status() == "NumPy (SHADELAB_NATIVE=0)"
+    monkeypatch.delenv(library.DISABLE)
+    monkeypatch.setattr(kernels, "compiler", lambda: None)
+    assert kernels.status() == "NumPy (no C compiler)"
+    monkeypatch.setattr(kernels, "compiler", lambda: "cc")
+    assert "did not build" in kernels.status()
+    monkeypatch.setattr(kernels, "_LOADED", [kernels.Passes.__new__(kernels.Passes)])
+    kernels._LOADED[0].threads = 3
+    assert kernels.status() == "compiled passes, 3 threads"
