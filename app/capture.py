@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 from app.errors import ShadelabError
+from app.heap import keep_freed_memory
 from app.io import check_output_path
 from app.outputs import panel_names, write_frames
 from app.render_options import check_samples
@@ -32,6 +33,7 @@ def check_render_arguments(args) -> None:
 
 def render_main(args) -> int:
     check_render_arguments(args)
+    keep_freed_memory()  # a capture's big temporaries reuse each other's pages (app/heap.py)
     if args.out_dir is not None:
         from app.batch import batch_main
 

@@ -24,6 +24,10 @@ every array, C-contiguous, with the sizes named; indices have been validated
 #define PI 3.141592653589793
 #define MAX_THREADS 16
 #define VOLUME_BLOCK 1024 /* faces per partial sum of the signed volume */
+/* Pairs ahead whose faces' normals and corners are fetched while this one is tested: they lie
+   scattered through memory, and the crease pass waits on those fetches (measured: 0.29 ->
+   0.20 s at 5.2M faces on 2 threads; the same prefetch bought nothing in the normals' pass) */
+#define AHEAD 8
 
 /* ---- threads ---------------------------------------------------------------------------- */
 
@@ -364,7 +368,14 @@ static void rotation_part(void *context, int t, int n) {
    differently); pairs share no corner, so each thread writes only its pairs' corners. */
 static void joined_part(void *context, int t, int n) {
     fans_t *c = context;
-    for (int64_t p = part(c->pair_count, t, n); p < part(c->pair_count, t + 1, n); p++) {
+    int64_t hi = part(c->pair_count, t + 1, n);
+    for (int64_t p = part(c->pair_count, t, n); p < hi; p++) {
+        if (p + AHEAD < hi) {
+            __builtin_prefetch(c->normals + 3 * (int64_t)(c->first[p + AHEAD] / 3));
+            __builtin_prefetch(c->normals + 3 * (int64_t)(c->second[p + AHEAD] / 3));
+            __builtin_prefetch(c->successor + c->first[p + AHEAD], 1);
+            __builtin_prefetch(c->successor + c->second[p + AHEAD], 1);
+        }
         int32_t a = c->first[p], b = c->second[p];
         if (c->limit_squared >= 0) {  /* the chord test of topology._within_chord */
             const double *na = c->normals + 3 * (int64_t)(a / 3);
