@@ -55,9 +55,13 @@ def build_shared_layout(mesh: MeshWithNormals) -> SharedLayout:
     held = [a for a in VERTEX_ATTRIBUTES if sources[a[0]] is not None]  # colours if it has them
     buffer = np.empty((len(mesh.positions), sum(n for _, n, _ in held)), dtype=np.float32)
     views, column = {}, 0
+    native = passes(len(mesh.positions))
     for name, components, _ in held:
         view = views[name.removeprefix("in_")] = buffer[:, column:column + components]
-        view[...] = sources[name]  # rounds float64 to nearest float32, as astype does
+        if native is not None and components == 3:  # the same rounding, on the cores
+            native.interleave(sources[name], buffer, column)
+        else:
+            view[...] = sources[name]  # rounds float64 to nearest float32, as astype does
         column += components
     faces = mesh.faces
     if faces.dtype == np.int32 and faces.flags.c_contiguous:  # non-negative: same bits

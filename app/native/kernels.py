@@ -32,6 +32,7 @@ _SIGNATURES = {  # (result, arguments); every function's last argument is the th
     "sl_unit_sums": (_I64, [_VOID, _I64, _VOID, _I64, _I64, _F64, _VOID, _VOID, _INT]),
     "sl_row_hashes": (None, [_VOID, _I64, _I64, _VOID, _INT]),
     "sl_bounds": (None, [_VOID, _I64, _VOID, _VOID, _INT]),
+    "sl_interleave": (None, [_VOID, _I64, _VOID, _I64, _I64, _INT]),
 }
 WEIGHTINGS = {"angle": 0, "area": 1, "uniform": 2}
 CHUNK = 1 << 17  # faces per step of the normals' pass: its corner weights (3 MB) stay in cache
@@ -145,6 +146,16 @@ class Passes:
         low, high = np.empty(3), np.empty(3)
         self.sl_bounds(_at(rows), len(rows), _at(low), _at(high), self.threads)
         return low, high
+
+    def interleave(self, rows, buffer, column):
+        """buffer[:, column:column + 3] = rows: (V, 3) float64 rounded into a C-contiguous
+        (V, K) float32 buffer, as NumPy's assignment rounds them."""
+        rows = _rows(rows, np.float64)
+        if buffer.dtype != np.float32 or not buffer.flags.c_contiguous or \
+                buffer.shape != (len(rows), buffer.shape[1]) or column + 3 > buffer.shape[1]:
+            raise ValueError("interleave needs a C-contiguous (V, K) float32 buffer")
+        self.sl_interleave(_at(rows), len(rows), _at(buffer), buffer.shape[1], column,
+                           self.threads)
 
     def normals_never_vanish(self, normal, indices, margin) -> bool:
         """shared.normals_never_vanish on the layout's float32 normals and uint32 indices."""

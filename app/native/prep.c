@@ -599,3 +599,30 @@ void sl_bounds(const double *rows, int64_t count, double *low, double *high, int
         }
     }
 }
+
+/* ---- the layout's interleaved float32 vertex buffer ----------------------------------------- */
+
+typedef struct {
+    const double *rows;
+    int64_t count, stride, column;
+    float *buffer;
+} interleave_t;
+
+static void interleave_part(void *context, int t, int n) {
+    interleave_t *c = context;
+    for (int64_t r = part(c->count, t, n); r < part(c->count, t + 1, n); r++) {
+        float *out = c->buffer + c->stride * r + c->column;
+        const double *in = c->rows + 3 * r;
+        out[0] = (float)in[0];  /* round to nearest, as NumPy's float64 -> float32 */
+        out[1] = (float)in[1];
+        out[2] = (float)in[2];
+    }
+}
+
+/* (count, 3) double rows written as float32 into columns column..column + 2 of a buffer of
+   rows `stride` floats long. */
+void sl_interleave(const double *rows, int64_t count, float *buffer, int64_t stride,
+                   int64_t column, int threads) {
+    interleave_t c = {rows, count, stride, column, buffer};
+    in_parallel(threads, interleave_part, &c);
+}

@@ -335,3 +335,25 @@ def test_the_status_says_which_code_prepares(monkeypatch):
     monkeypatch.setattr(kernels, "_LOADED", [kernels.Passes.__new__(kernels.Passes)])
     kernels._LOADED[0].threads = 3
     assert kernels.status() == "compiled passes, 3 threads"
+
+
+def test_the_layout_buffer_is_numpy_s_rounding(switch):
+    """float64 -> float32 by round to nearest even, ties and subnormals included."""
+    rng = np.random.default_rng(9)
+    positions, faces = MESHES["uv sphere"]()
+    mesh = with_normals(mesh_from_arrays(positions * 1e-3, faces))
+    tiny = rng.standard_normal((len(mesh.positions), 3)) * 1e-40  # float32 subnormals
+    half_way = (np.float64(np.float32(1.0)) + 2.0**-24) * np.ones((len(mesh.positions), 3))
+    layouts = []
+    for on in (False, True):
+        switch(on)
+        layouts.append([build_shared_layout(mesh).buffer])
+        for rows in (tiny, half_way):
+            buffer = np.zeros((len(rows), 6), np.float32)
+            if on:
+                kernels.loaded().interleave(rows, buffer, 3)
+            else:
+                buffer[:, 3:6] = rows
+            layouts[-1].append(buffer)
+    for old, new in zip(*layouts, strict=True):
+        np.testing.assert_array_equal(new.view(np.uint32), old.view(np.uint32))
