@@ -1,5 +1,5 @@
 """``python -m app`` is the same as the ``shadelab`` command."""
 
-from app.cli import main
+from app.cli import run
 
-raise SystemExit(main())
+run()

@@ -8,6 +8,7 @@ load window or plotting code.
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import importlib
 import os
@@ -222,6 +223,23 @@ def _quiet_stdout() -> None:
         os.close(devnull)
     except (OSError, ValueError, AttributeError):
         pass
+
+
+def run() -> None:
+    """The `shadelab` command: main(), then the process ends without tearing the interpreter
+    down (docs/scale.md#the-exit), where nothing else runs: the exit handlers are called and
+    the standard streams flushed first, so nothing registered or written is lost. After a
+    big capture the teardown (freeing every object, the GL context) took 0.2-0.3 s."""
+    status = main()
+    if threading.active_count() > 1:  # a thread still running is joined by the normal exit
+        raise SystemExit(status)
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nothing more can be said
+            pass
+    os._exit(status)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -32,7 +32,7 @@ def test_the_wheel_carries_shaders_assets_and_the_console_script(wheel):
     for scene in scenes.rglob("*.toml"):
         assert f"app/assets/scenes/{scene.relative_to(scenes)}" in names
     entry_points = next(n for n in names if n.endswith("entry_points.txt"))
-    assert "shadelab = app.cli:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
+    assert "shadelab = app.cli:run" in zipfile.ZipFile(wheel).read(entry_points).decode()
 
 
 def test_the_installed_package_finds_its_resources_outside_the_checkout(wheel, tmp_path):
