@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from app.errors import ShadelabError
+from app.machine import usable_cores
 
 EXIT_SOME_FAILED = 1
 _GLOB_MAGIC = re.compile(r"[*?[]")
@@ -52,13 +53,6 @@ class Settings:
     engine: str
     samples: int
     specular_model: str | None  # None: each scene's own; "all": every model, side by side
-
-
-def usable_cores() -> int:
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
 
 
 def expand_inputs(arguments: list[str]) -> tuple[list[str], list[str]]:

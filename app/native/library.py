@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import ctypes
 import functools
-import hashlib
 import os
 import shutil
 import subprocess
@@ -42,6 +41,8 @@ def compiler() -> str | None:
 
 
 def library_path(cc: str) -> Path:
+    import hashlib  # here: only a big mesh's first pass needs it
+
     key = hashlib.sha256(SOURCE.read_bytes())
     key.update(repr((FLAGS, cc, sys.platform)).encode())
     return cache_dir() / f"prep-{key.hexdigest()[:16]}.so"

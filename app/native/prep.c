@@ -364,8 +364,9 @@ static void rotation_part(void *context, int t, int n) {
         c->successor[k] = (int32_t)k;
 }
 
-/* After the identity everywhere (a call of its own: threads split corners and pairs
-   differently); pairs share no corner, so each thread writes only its pairs' corners. */
+/* After the identity where some corners are in no pair (a call of its own: threads split
+   corners and pairs differently); pairs share no corner, so each thread writes only its
+   pairs' corners, joined or (a crease) each its own successor. */
 static void joined_part(void *context, int t, int n) {
     fans_t *c = context;
     int64_t hi = part(c->pair_count, t + 1, n);
@@ -384,7 +385,11 @@ static void joined_part(void *context, int t, int n) {
             double chord = dx * dx;
             chord = chord + dy * dy;
             chord = chord + dz * dz;
-            if (!(chord <= c->limit_squared)) continue;
+            if (!(chord <= c->limit_squared)) {  /* a crease: joins nothing */
+                c->successor[a] = a;
+                c->successor[b] = b;
+                continue;
+            }
         }
         c->successor[a] = next_corner(b);
         c->successor[b] = next_corner(a);
@@ -434,8 +439,9 @@ int64_t sl_fans(const int32_t *faces, int64_t face_count, int64_t vertex_count,
                 int threads) {
     fans_t c = {faces, face_count, vertex_count, first, second, pair_count, normals,
                 limit_squared, walk_limit, successor, valence, several, start, {0}};
-    in_parallel(threads, rotation_part, &c);
-    in_parallel(threads, joined_part, &c);
+    if (2 * pair_count != 3 * face_count)  /* some corners are in no pair: identity first */
+        in_parallel(threads, rotation_part, &c);
+    in_parallel(threads, joined_part, &c);  /* where every corner is in a pair, it writes all */
     in_parallel(threads, walk_part, &c);
     int64_t split = 0;
     for (int t = 0; t < MAX_THREADS; t++) split += c.split[t];
