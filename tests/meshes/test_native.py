@@ -301,26 +301,27 @@ def test_row_hashes_are_the_numpy_hashes(native, columns):
     assert native.row_hashes(signed_zero)[0] == native.row_hashes(signed_zero)[1]
 
 
-@pytest.mark.parametrize("name", ["shuffled torus", "soup", "random 3"])
-def test_welds(switch, name):
-    positions, faces = MESHES[name]()
+def _numpy_then_compiled(switch, function, *args):
+    """function(*args) on the NumPy code, then on the compiled passes; each array the same."""
     results = []
     for on in (False, True):
         switch(on)
-        results.append(topology.weld_rows(positions))
+        results.append(function(*args))
     for old, new in zip(*results, strict=True):
         np.testing.assert_array_equal(new, old)
+    return results[1]
+
+
+@pytest.mark.parametrize("name", ["shuffled torus", "soup", "random 3"])
+def test_welds(switch, name):
+    positions, _ = MESHES[name]()
+    _numpy_then_compiled(switch, topology.weld_rows, positions)
 
 
 def test_bounds(switch):
     positions = np.random.default_rng(5).standard_normal((1000, 3)) * [1.0, 1e-20, 1e20]
-    results = []
-    for on in (False, True):
-        switch(on)
-        results.append(orientation.bounds(positions))
-    for old, new in zip(*results, strict=True):
-        np.testing.assert_array_equal(new, old)
-    np.testing.assert_array_equal(results[1][0], positions.min(axis=0))
+    low, _ = _numpy_then_compiled(switch, orientation.bounds, positions)
+    np.testing.assert_array_equal(low, positions.min(axis=0))
 
 
 def test_the_status_says_which_code_prepares(monkeypatch):
