@@ -13,7 +13,7 @@ it exits (docs/scale.md#freed-memory-reused).
 from __future__ import annotations
 
 import ctypes
-import platform
+import os
 
 M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4  # mallopt parameters (malloc.h)
 KEEP = (1 << 31) - 1  # bytes of free memory kept at the top of the heap: all of it
@@ -22,7 +22,10 @@ KEEP = (1 << 31) - 1  # bytes of free memory kept at the top of the heap: all of
 def keep_freed_memory() -> bool:
     """Freed memory is reused, not unmapped and faulted in again; False where the C library
     is not glibc (nothing is changed there)."""
-    if platform.system() != "Linux" or platform.libc_ver()[0] != "glibc":
+    try:  # "glibc 2.36" where the C library is glibc (no platform import: 3 ms)
+        if not os.confstr("CS_GNU_LIBC_VERSION").startswith("glibc"):
+            return False
+    except (AttributeError, ValueError, OSError):  # not a glibc system
         return False
     try:
         libc = ctypes.CDLL(None)

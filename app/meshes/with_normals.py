@@ -20,6 +20,7 @@ from app.meshes.orientation import (
     signed_volume,
 )
 from app.meshes.topology import crease_groups, weld_rows
+from app.native import passes
 from app.scene import NORMAL_SOURCES, WINDINGS, SceneObject
 
 
@@ -154,7 +155,9 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     low, high = bounds(positions)
     center = (low + high) / 2
     faces = faces.astype(INDEX_TYPE, copy=False)
-    return MeshWithNormals(positions - center, vertex_normals, faces, center, source,
+    native = passes(len(positions))
+    recentred = positions - center if native is None else native.recentred(positions, center)
+    return MeshWithNormals(recentred, vertex_normals, faces, center, source,
                            len(welded_first), int(splits), bool(watertight), mesh,
                            tuple(warnings), colors=colors, closed=oriented.closed,
                            signed_volume=volume,

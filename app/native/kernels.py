@@ -33,6 +33,7 @@ _SIGNATURES = {  # (result, arguments); every function's last argument is the th
     "sl_row_hashes": (None, [_VOID, _I64, _I64, _VOID, _INT]),
     "sl_bounds": (None, [_VOID, _I64, _VOID, _VOID, _INT]),
     "sl_interleave": (None, [_VOID, _I64, _VOID, _I64, _I64, _INT]),
+    "sl_recentre": (None, [_VOID, _I64, _VOID, _VOID, _INT]),
 }
 WEIGHTINGS = {"angle": 0, "area": 1, "uniform": 2}
 CHUNK = 1 << 17  # faces per step of the normals' pass: its corner weights (3 MB) stay in cache
@@ -71,7 +72,7 @@ class Passes:
         line."""
         positions, faces = _rows(positions, np.float64), _rows(faces, np.int32)
         normals = np.empty((len(faces), 3))
-        sums = np.zeros((len(positions), 4))
+        sums = np.empty((len(positions), 4))  # zeroed by the pass, on the cores
         chunk = -(-max(1, min(CHUNK, len(faces))) // VOLUME_BLOCK) * VOLUME_BLOCK
         weights = np.empty(3 * chunk)
         volumes = np.empty(-(-len(faces) // VOLUME_BLOCK))
@@ -146,6 +147,14 @@ class Passes:
         low, high = np.empty(3), np.empty(3)
         self.sl_bounds(_at(rows), len(rows), _at(low), _at(high), self.threads)
         return low, high
+
+    def recentred(self, rows, center):
+        """rows - center for (V, 3) float64 rows: the same differences, a new array."""
+        rows = _rows(rows, np.float64)
+        center = np.ascontiguousarray(center, dtype=np.float64)
+        out = np.empty_like(rows)
+        self.sl_recentre(_at(rows), len(rows), _at(center), _at(out), self.threads)
+        return out
 
     def interleave(self, rows, buffer, column):
         """buffer[:, column:column + 3] = rows: (V, 3) float64 rounded into a C-contiguous

@@ -169,6 +169,13 @@ static void faces_part(void *context, int t, int n) {
     }
 }
 
+/* A thread's vertices' sums set to zero (each thread its own range). */
+static void zero_part(void *context, int t, int n) {
+    sums_t *c = context;
+    int64_t low = part(c->vertex_count, t, n), high = part(c->vertex_count, t + 1, n);
+    memset(c->sums + 4 * low, 0, sizeof(double) * 4 * (size_t)(high - low));
+}
+
 /* A thread's vertices: the chunk's corners at them added in corner order. */
 static void corners_part(void *context, int t, int n) {
     sums_t *c = context;
@@ -187,8 +194,8 @@ static void corners_part(void *context, int t, int n) {
 
 /* The normals' face pass: unit face normals ((F, 3) rows), and each corner's weighted face
    normal added into its vertex's sums and its weight into the vertex's total, in corner
-   order: sums are (V, 4) rows (x, y, z, total), zero on entry, so that one corner touches
-   one cache line. weighting: 0 angle, 1 area, 2 uniform. Chunk by chunk of `chunk` faces,
+   order: sums are (V, 4) rows (x, y, z, total), set to zero here (by the threads, each its
+   own vertices), so that one corner touches one cache line. weighting: 0 angle, 1 area, 2 uniform. Chunk by chunk of `chunk` faces,
    the threads compute the faces (their corner weights into `weights`, 3 * chunk), then add
    the corners. With center non-NULL the signed volume's sum (p0 - c) . (a x b) is returned
    through volume: summed block by block of VOLUME_BLOCK faces into `volumes` (one per
@@ -201,6 +208,7 @@ void sl_vertex_sums(const double *pos, const int32_t *faces, int64_t face_count,
     sums_t c = {pos, faces, face_count, vertex_count, weighting, normals, sums, weights,
                 volumes, center, 0, 0};
     chunk = (chunk + VOLUME_BLOCK - 1) / VOLUME_BLOCK * VOLUME_BLOCK;
+    in_parallel(threads, zero_part, &c);
     for (c.chunk = 0; c.chunk < face_count; c.chunk += chunk) {
         c.size = face_count - c.chunk < chunk ? face_count - c.chunk : chunk;
         in_parallel(threads, faces_part, &c);
@@ -631,4 +639,25 @@ void sl_interleave(const double *rows, int64_t count, float *buffer, int64_t str
                    int64_t column, int threads) {
     interleave_t c = {rows, count, stride, column, buffer};
     in_parallel(threads, interleave_part, &c);
+}
+
+/* ---- recentring ------------------------------------------------------------------------- */
+
+typedef struct {
+    const double *rows, *center;
+    int64_t count;
+    double *out;
+} recentre_t;
+
+static void recentre_part(void *context, int t, int n) {
+    recentre_t *c = context;
+    for (int64_t r = part(c->count, t, n); r < part(c->count, t + 1, n); r++)
+        for (int k = 0; k < 3; k++) c->out[3 * r + k] = c->rows[3 * r + k] - c->center[k];
+}
+
+/* out = rows - center for (count, 3) rows: NumPy's broadcast subtraction, on the cores. */
+void sl_recentre(const double *rows, int64_t count, const double *center, double *out,
+                 int threads) {
+    recentre_t c = {rows, center, count, out};
+    in_parallel(threads, recentre_part, &c);
 }
