@@ -34,6 +34,7 @@ _SIGNATURES = {  # (result, arguments); every function's last argument is the th
     "sl_bounds": (None, [_VOID, _I64, _VOID, _VOID, _INT]),
     "sl_interleave": (None, [_VOID, _I64, _VOID, _I64, _I64, _INT]),
     "sl_recentre": (None, [_VOID, _I64, _VOID, _VOID, _INT]),
+    "sl_copy_rows": (None, [_VOID, _I64, _I64, _I64, _VOID, _INT]),
 }
 WEIGHTINGS = {"angle": 0, "area": 1, "uniform": 2}
 CHUNK = 1 << 17  # faces per step of the normals' pass: its corner weights (3 MB) stay in cache
@@ -147,6 +148,17 @@ class Passes:
         low, high = np.empty(3), np.empty(3)
         self.sl_bounds(_at(rows), len(rows), _at(low), _at(high), self.threads)
         return low, high
+
+    def copied_rows(self, view: np.ndarray) -> np.ndarray:
+        """A C-contiguous copy of a 2-D view whose rows are contiguous but lie any number of
+        bytes apart (fields of a file's records), byte for byte: the same array and dtype
+        as np.ascontiguousarray(view)."""
+        if view.ndim != 2 or view.strides[1] != view.itemsize or view.strides[0] < 0:
+            return np.ascontiguousarray(view)
+        out = np.empty(view.shape, dtype=view.dtype)
+        self.sl_copy_rows(_at(view), view.strides[0], view.shape[1] * view.itemsize,
+                          len(view), _at(out), self.threads)
+        return out
 
     def recentred(self, rows, center):
         """rows - center for (V, 3) float64 rows: the same differences, a new array."""

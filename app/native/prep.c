@@ -661,3 +661,25 @@ void sl_recentre(const double *rows, int64_t count, const double *center, double
     recentre_t c = {rows, center, count, out};
     in_parallel(threads, recentre_part, &c);
 }
+
+/* ---- rows of a strided view copied together ----------------------------------------------- */
+
+typedef struct {
+    const unsigned char *source;
+    int64_t stride, row_bytes, count;
+    unsigned char *out;
+} rows_t;
+
+static void rows_part(void *context, int t, int n) {
+    rows_t *c = context;
+    for (int64_t r = part(c->count, t, n); r < part(c->count, t + 1, n); r++)
+        memcpy(c->out + c->row_bytes * r, c->source + c->stride * r, (size_t)c->row_bytes);
+}
+
+/* count rows of row_bytes each, `stride` bytes apart from `source` (a file's records: a
+   PLY face's list of indices), copied one after another into out, byte for byte. */
+void sl_copy_rows(const unsigned char *source, int64_t stride, int64_t row_bytes,
+                  int64_t count, unsigned char *out, int threads) {
+    rows_t c = {source, stride, row_bytes, count, out};
+    in_parallel(threads, rows_part, &c);
+}

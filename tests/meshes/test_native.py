@@ -17,7 +17,7 @@ import pytest
 import app.native.kernels as kernels
 import app.native.library as library
 from app.layout.shared import build_shared_layout, normals_never_vanish
-from app.meshes import mesh_from_arrays, orientation, topology, with_normals
+from app.meshes import load_mesh, mesh_from_arrays, orientation, topology, with_normals
 from app.meshes import normals as normals_module
 from app.meshes.mesh_data import ZERO_AREA_SINE, _nonzero_area
 from app.meshes.orientation import VolumeSum
@@ -358,3 +358,28 @@ def test_the_layout_buffer_is_numpy_s_rounding(switch):
             layouts[-1].append(buffer)
     for old, new in zip(*layouts, strict=True):
         np.testing.assert_array_equal(new.view(np.uint32), old.view(np.uint32))
+
+
+@pytest.mark.parametrize("order", ["<", ">"])
+def test_record_fields_are_copied_byte_for_byte(native, order):
+    """A PLY face's index list inside 13-byte records (a count byte, three int32), either
+    byte order: the same values and dtype as NumPy's copy."""
+    records = np.zeros(5000, np.dtype([("n", "u1"), ("p", order + "i4", (3,))]))
+    records["p"] = np.random.default_rng(1).integers(-2**31, 2**31, (5000, 3))
+    view = np.frombuffer(records.tobytes(), records.dtype)["p"]
+    copied = native.copied_rows(view)
+    assert copied.dtype == view.dtype and copied.flags.c_contiguous
+    np.testing.assert_array_equal(copied, view)
+
+
+def test_a_big_binary_ply_reads_the_same(switch, tmp_path):
+    positions, faces = MESHES["shuffled torus"]()
+    path = tmp_path / "torus.ply"
+    header = (f"ply\nformat binary_little_endian 1.0\nelement vertex {len(positions)}\n"
+              "property float x\nproperty float y\nproperty float z\n"
+              f"element face {len(faces)}\nproperty list uchar int vertex_indices\n"
+              "end_header\n")
+    rows = np.zeros(len(faces), np.dtype([("n", "u1"), ("p", "<i4", (3,))]))
+    rows["n"], rows["p"] = 3, faces
+    path.write_bytes(header.encode() + positions.astype("<f4").tobytes() + rows.tobytes())
+    _numpy_then_compiled(switch, lambda: load_mesh(str(path)).faces)

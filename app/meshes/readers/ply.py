@@ -27,6 +27,7 @@ from app.meshes.readers.errors import FormatError
 from app.meshes.readers.mtl import DEFAULTS
 from app.meshes.readers.numbers import parse_floats
 from app.meshes.readers.text import chunks
+from app.native import passes
 
 MAX_HEADER_BYTES = 1 << 20
 MAX_FACES = 20_000_000
@@ -310,8 +311,16 @@ def _as_columns(element: Element, rows: np.ndarray, lengths) -> dict:
             length = int(lengths[list_index])
             list_index += 1
             columns[prop.name] = (np.full(len(rows), length, dtype=np.int64),
-                                  values.reshape(-1) if length else np.zeros(0, values.dtype))
+                                  _flat(values) if length else np.zeros(0, values.dtype))
     return columns
+
+
+def _flat(values: np.ndarray) -> np.ndarray:
+    """The lists' values, row after row (a copy out of the records; big ones on the cores)."""
+    native = passes(len(values))
+    if native is not None and values.ndim == 2:
+        return native.copied_rows(values).reshape(-1)
+    return values.reshape(-1)
 
 
 def _joined_runs(element: Element, runs: list[dict]) -> dict:
