@@ -226,31 +226,29 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count, pairs=None):
     where the caller has it already.
     """
     native = passes(len(faces))
-    if native is not None:  # the chord test, the rotation and the walk as one compiled pass
+    if native is not None:  # its fan pass makes the chord test itself
         first, second, watertight = pairs or edge_pairs(faces, vertex_count)
-        corner_vertex = faces.ravel()
-        unsplit = corner_vertex, vertex_count, watertight, np.arange(vertex_count)
-        if crease_angle >= 180.0:
-            return unsplit
-        successor, valence, several, split = native.fans(
-            faces, vertex_count, first, second, face_normals, _chord_limit_squared(crease_angle),
-            WALK_LIMIT)
-        if not split:
-            return unsplit
-        return _split_fans(successor, corner_vertex, valence, several, watertight)
-    first, second, watertight = smooth_edge_pairs(faces, face_normals, crease_angle,
-                                                  vertex_count, pairs)
+    else:
+        first, second, watertight = smooth_edge_pairs(faces, face_normals, crease_angle,
+                                                      vertex_count, pairs)
     corner_vertex = faces.ravel()
     unsplit = corner_vertex, vertex_count, watertight, np.arange(vertex_count)
     if crease_angle >= 180.0:
         return unsplit
-    # Across edge `first` (a->b) the corner at a continues as the corner at a in the other
-    # face, next(second); likewise the corner at b, next(first), continues as `second`. This
-    # rotation about each vertex is one-to-one, so the fans are its paths and cycles.
-    successor = _rotation(first, second, faces.size)
-    valence = corner_counts(corner_vertex, vertex_count)
-    several = ~_one_fan_vertices(successor, corner_vertex, valence)
-    if not several.any():  # every vertex is one closed fan (a smooth closed mesh): no split
+    if native is not None:  # the chord test, the rotation and the walk as one compiled pass
+        successor, valence, several, split = native.fans(
+            faces, vertex_count, first, second, face_normals, _chord_limit_squared(crease_angle),
+            WALK_LIMIT)
+    else:
+        # Across edge `first` (a->b) the corner at a continues as the corner at a in the
+        # other face, next(second); likewise the corner at b, next(first), continues as
+        # `second`. This rotation about each vertex is one-to-one, so the fans are its paths
+        # and cycles.
+        successor = _rotation(first, second, faces.size)
+        valence = corner_counts(corner_vertex, vertex_count)
+        several = ~_one_fan_vertices(successor, corner_vertex, valence)
+        split = several.any()
+    if not split:  # every vertex is one closed fan (a smooth closed mesh): no split
         return unsplit
     return _split_fans(successor, corner_vertex, valence, several, watertight)
 
