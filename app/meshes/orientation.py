@@ -38,10 +38,10 @@ class VolumeSum:
     large coordinates), added block by block from cross products a pass over the faces
     computes anyway (app/meshes/normals.py vertex_sums), or from its own pass."""
 
-    def __init__(self, positions: np.ndarray):
+    def __init__(self, positions: np.ndarray, center: np.ndarray | None = None):
+        """`center`: the positions' bounding-box centre where the caller has it already."""
         self.positions = positions
-        low, high = bounds(positions)
-        self.center = (low + high) / 2
+        self.center = box_center(positions) if center is None else center
         self.total = 0.0
 
     def add(self, faces: np.ndarray, cross: np.ndarray) -> None:
@@ -66,9 +66,15 @@ def bounds(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return low, high
 
 
-def signed_volume(positions: np.ndarray, faces: np.ndarray) -> float:
+def box_center(positions: np.ndarray) -> np.ndarray:
+    low, high = bounds(positions)
+    return (low + high) / 2
+
+
+def signed_volume(positions: np.ndarray, faces: np.ndarray,
+                  center: np.ndarray | None = None) -> float:
     """The enclosed volume of closed faces, negative when they wind inwards."""
-    volume = VolumeSum(positions)
+    volume = VolumeSum(positions, center)
     for block, cross, _ in triangle_vector_blocks(positions, faces):
         volume.add(faces[block], cross)
     return volume.value

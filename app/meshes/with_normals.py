@@ -13,7 +13,7 @@ from app.meshes.mesh_data import INDEX_TYPE, MeshData
 from app.meshes.normals import group_normals, unit_rows, vertex_sums
 from app.meshes.orientation import (
     VolumeSum,
-    bounds,
+    box_center,
     normals_follow_winding,
     orientation,
     reversed_winding,
@@ -97,10 +97,13 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     weighting = "angle" if normals == "file" else normals
     adopt_file = file_valid is not None and file_valid.all()  # the file's normals everywhere
     sums, volume = None, 0.0
+    # every vertex made below is a copy of a welded position, and every welded position is
+    # used: this box is the finished mesh's too (one pass over the positions, not two)
+    center = box_center(welded_positions)
     if oriented.closed and adopt_file:
-        volume = signed_volume(welded_positions, welded_faces)
+        volume = signed_volume(welded_positions, welded_faces, center)
     elif oriented.closed:  # the normals' face pass sums the volume too: no pass of its own
-        summed_volume = VolumeSum(welded_positions)
+        summed_volume = VolumeSum(welded_positions, center)
         sums = vertex_sums(welded_positions, welded_faces, weighting, summed_volume)
         volume = summed_volume.value
     reverse = winding == "outward" and oriented.closed and volume < 0
@@ -152,8 +155,6 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     if mesh.colors is not None:
         positions, vertex_normals, faces, colors, colour_splits = _split_by_colour(
             positions, vertex_normals, faces, mesh.colors, mesh_faces)
-    low, high = bounds(positions)
-    center = (low + high) / 2
     faces = faces.astype(INDEX_TYPE, copy=False)
     native = passes(len(positions))
     recentred = positions - center if native is None else native.recentred(positions, center)
