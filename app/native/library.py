@@ -14,9 +14,7 @@ import ctypes
 import functools
 import os
 import shutil
-import subprocess
 import sys
-import tempfile
 from pathlib import Path
 
 SOURCE = Path(__file__).with_name("prep.c")
@@ -61,18 +59,26 @@ def library() -> ctypes.CDLL | None:
         if not path.is_file():
             _build(cc, path)
         return ctypes.CDLL(str(path))
-    except (OSError, subprocess.SubprocessError):
+    except OSError:
         return None  # no cache folder, a failed build, a file that does not load
 
 
 def _build(cc: str, path: Path) -> None:
+    """Compile prep.c to `path`; OSError where that fails. (subprocess and tempfile are
+    imported here: a process that finds the library built never needs them.)"""
+    import subprocess
+    import tempfile
+
     path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
     handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=".prep-", suffix=".so")
     os.close(handle)
     try:
-        subprocess.run([cc, *FLAGS, "-o", temporary, str(SOURCE), "-lm"], check=True,
-                       stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                       stderr=subprocess.DEVNULL, timeout=BUILD_SECONDS)
+        try:
+            subprocess.run([cc, *FLAGS, "-o", temporary, str(SOURCE), "-lm"], check=True,
+                           stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL, timeout=BUILD_SECONDS)
+        except subprocess.SubprocessError as exc:  # it failed or took too long
+            raise OSError(f"{cc} could not build {SOURCE.name}: {exc}") from None
         os.replace(temporary, path)
     finally:
         if os.path.exists(temporary):
