@@ -18,10 +18,9 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 # What `shadelab render` to an image imports after the mesh is prepared: the GL engine (and
-# through it moderngl and the EGL glue), pyrr (the view and projection matrices), the
-# driver-output capture, ctypes.util (EGL's library
+# through it moderngl and the EGL glue), the driver-output capture, ctypes.util (EGL's library
 # lookup), and Pillow with the plugins Image.save loads first (PIL.Image.preinit).
-CAPTURE_MODULES = ("app.gpu.engine", "pyrr.matrix44", "app.driver_output", "glcontext.egl", "ctypes.util",
+CAPTURE_MODULES = ("app.gpu.engine", "app.driver_output", "glcontext.egl", "ctypes.util",
                    "PIL.Image", "PIL.BmpImagePlugin", "PIL.GifImagePlugin",
                    "PIL.JpegImagePlugin", "PIL.PpmImagePlugin", "PIL.PngImagePlugin")
 

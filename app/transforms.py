@@ -9,14 +9,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pyrr import matrix44
 
 MIN_NEAR_RATIO = 1e-4  # near >= far * this when the eye is inside the scene's bounds
 
 
 def look_at(eye, target, up) -> np.ndarray:
     """View matrix. The scene loader refuses eye == target and up parallel to the view."""
-    from pyrr import matrix44  # here: a capture imports it beside the preparation (app/preload.py)
-
     m = matrix44.create_look_at(np.asarray(eye, np.float64), np.asarray(target, np.float64),
                                 np.asarray(up, np.float64), dtype=np.float64)
     return np.ascontiguousarray(m.T)
@@ -24,8 +23,6 @@ def look_at(eye, target, up) -> np.ndarray:
 
 def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) -> np.ndarray:
     """The standard OpenGL projection (z_ndc in [-1, 1])."""
-    from pyrr import matrix44
-
     m = matrix44.create_perspective_projection(fov_y_degrees, aspect, near, far,
                                                dtype=np.float64)
     return np.ascontiguousarray(m.T)

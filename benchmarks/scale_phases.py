@@ -5,9 +5,7 @@
 Runs app.cli.main(["render", ...]) exactly as the command does, with timing wrappers put on
 the functions each phase is made of (by module and name: a name that no longer exists is
 reported as missing, not guessed). Times are exclusive: a phase called inside another is
-taken out of the outer one, and every import of the main thread (wherever it happens) counts
-as "import"; what another thread imports (app/preload.py) overlaps the phases and is not
-billed. The
+taken out of the outer one, and every import (wherever it happens) counts as "import". The
 first frame is closed with ctx.finish(), so the GPU's work is not billed to the readback.
 Prints one line: PHASES {json}.
 """
@@ -23,7 +21,6 @@ import functools  # noqa: E402
 import importlib  # noqa: E402
 import json  # noqa: E402
 import sys  # noqa: E402
-import threading  # noqa: E402
 
 # phase, module, attribute path. Order is the order of the table bench_scale prints.
 PHASES = (
@@ -56,18 +53,12 @@ PHASES = (
 PHASE_NAMES = ("import", *dict.fromkeys(name for name, _, _ in PHASES), "other")
 
 totals = dict.fromkeys(PHASE_NAMES, 0.0)
-_MAIN = threading.main_thread()
 _stack: list[list[float]] = []  # per open phase: [time spent in nested phases]
 
 
 def _timed(phase: str, function, finish=None, after=None):
     @functools.wraps(function)
     def wrapper(*args, **kwargs):
-        if threading.current_thread() is not _MAIN:  # the preload thread's imports overlap the
-            result = function(*args, **kwargs)  # main thread's phases: not billed to them
-            if after is not None:
-                after()
-            return result
         _stack.append([0.0])
         start = time.perf_counter()
         try:
