@@ -8,7 +8,6 @@ from app.errors import ShadelabError
 from app.heap import keep_freed_memory
 from app.io import check_output_path
 from app.outputs import panel_names, write_frames
-from app.preload import CAPTURE_MODULES, preloaded
 from app.render_options import check_samples
 from app.rendering import render_modes, requested_panels
 
@@ -46,9 +45,8 @@ def render_main(args) -> int:
     # A PNG needs only GL's 8-bit image: the lean target skips the float, id and depth reads.
     analysis = out.suffix.lower() != ".png"
     path = args.paths[0] if args.paths else None
-    with preloaded(CAPTURE_MODULES if args.engine == "gl" else ()):
-        prepared, frames = render_modes(path, modes, args.size, args.engine, args.samples,
-                                        analysis, models)
+    prepared, frames = render_modes(path, modes, args.size, args.engine, args.samples,
+                                    analysis, models)
     write_frames(out, prepared, frames, args.engine)
     w, h = frames[0].size
     print(f"shadelab: wrote {out} ({w}x{h}, {'; '.join(panel_names(frames))}, "
