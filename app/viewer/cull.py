@@ -1,11 +1,17 @@
-"""When the viewer may skip back faces: only where that provably changes no pixel.
+"""When the viewer may skip back faces: where that changes no pixel of a mesh that does not
+pass through itself (docs/model.md#back-faces).
 
-A closed, consistently and outwardly wound mesh seen from outside shows only front faces:
-every ray meets a front face before any back face. Back faces are then pure cost (half the
-triangles, and the overdraw of those drawn before the front faces that hide them: measured
-~1.8x on Phong at 1280x720 for a 20k-face sphere on llvmpipe). Two things can open such a
-mesh to the eye: the near plane cutting it, and the eye inside it; both are excluded by
-requiring every object's bounding sphere to lie wholly beyond the near plane.
+A closed mesh each of whose connected parts is consistently and outwardly wound, seen from
+outside, shows only front faces: every ray meets a front face before any back face. Back
+faces are then pure cost (half the triangles, and the overdraw of those drawn before the
+front faces that hide them: measured ~1.8x on Phong at 1280x720 for a 20k-face sphere on
+llvmpipe). Each part is judged by its own volume: a part wound inwards beside an outward one
+(their total volume still positive) shows its back faces in plain view. Two things can open
+such a mesh to the eye: the near plane cutting it, and the eye inside it; both are excluded
+by requiring every object's bounding sphere to lie wholly beyond the near plane. What no
+cheap test excludes is a mesh that passes through itself (a dent pushed out through the far
+wall faces away from the eye where it pokes out); the viewer's overlay says when back faces
+are skipped, and a capture always draws them.
 """
 
 from __future__ import annotations
@@ -19,7 +25,8 @@ from app.uniforms import FrameUniforms
 
 def closed_outward(mesh: MeshWithNormals) -> bool:
     """Every edge of the position-welded mesh used exactly once in each direction (closed and
-    consistently wound), and a positive enclosed volume (wound outward)."""
+    consistently wound), and a positive enclosed volume (wound outward) for each of its
+    connected parts (triangles joined through shared edges)."""
     if not mesh.watertight:
         return False
     # Crease splitting duplicates vertices at equal positions: weld them back for topology.
@@ -27,14 +34,30 @@ def closed_outward(mesh: MeshWithNormals) -> bool:
     faces = welded.reshape(-1)[mesh.faces]
     count = int(welded.max()) + 1
     start, end = faces.ravel(), faces[:, [1, 2, 0]].ravel()
-    directed = np.sort(start * count + end)
+    keys = start * count + end
+    order = np.argsort(keys)
+    directed = keys[order]
     if np.any(directed[1:] == directed[:-1]):
         return False  # an edge run twice the same way: inconsistent winding
     if not np.array_equal(directed, np.sort(end * count + start)):
         return False
+    # every edge a->b now has its twin b->a: where it lies among the sorted edges
+    twin = order[np.searchsorted(directed, end * count + start)]
     p = mesh.positions[mesh.faces]
-    volume = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6.0
-    return bool(volume > 0)
+    volumes = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0
+    return bool((np.bincount(_parts(twin), weights=volumes) > 0).all())
+
+
+def _parts(twin: np.ndarray) -> np.ndarray:
+    """Each triangle's connected part: triangles are joined where edge e of one is the twin
+    (the same edge run the other way) of an edge of the other."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    faces = len(twin) // 3
+    joins = coo_matrix((np.ones(len(twin), dtype=np.int8), (np.arange(len(twin)) // 3,
+                                                          twin // 3)), shape=(faces, faces))
+    return connected_components(joins, directed=False)[1]
 
 
 def beyond_near_plane(prepared: PreparedScene, uniforms: FrameUniforms) -> bool:

@@ -1,4 +1,5 @@
-"""Back-face skipping in the viewer (a frame-time saving): only where no pixel changes."""
+"""Back-face skipping in the viewer (a frame-time saving): only where no pixel changes (of a
+mesh that does not pass through itself: docs/model.md#back-faces)."""
 
 from __future__ import annotations
 
@@ -35,6 +36,21 @@ def test_open_inside_out_or_inconsistent_meshes_are_not():
     one_flipped = sphere.faces.copy()
     one_flipped[7] = one_flipped[7, ::-1]
     assert not closed_outward(replace(sphere, faces=one_flipped))
+
+
+def test_each_connected_part_must_be_outward(tmp_path):
+    import trimesh
+
+    big = trimesh.creation.icosphere(2, radius=1.0)
+    small = trimesh.creation.icosphere(2, radius=0.35)
+    small.apply_translation([0.0, 0.0, 1.6])
+    trimesh.util.concatenate([big, small]).export(tmp_path / "two.ply")
+    assert closed_outward(mesh_with_normals(str(tmp_path / "two.ply")))  # both outward
+    small.faces = small.faces[:, [0, 2, 1]]  # the small one inside out: total volume > 0
+    trimesh.util.concatenate([big, small]).export(tmp_path / "inside_out_part.ply")
+    mesh = mesh_with_normals(str(tmp_path / "inside_out_part.ply"))
+    assert mesh.closed and mesh.signed_volume > 0
+    assert not closed_outward(mesh)
 
 
 def test_the_near_plane_rule():
