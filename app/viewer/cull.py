@@ -45,19 +45,34 @@ def closed_outward(mesh: MeshWithNormals) -> bool:
     twin = order[np.searchsorted(directed, end * count + start)]
     p = mesh.positions[mesh.faces]
     volumes = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0
-    return bool((np.bincount(_parts(twin), weights=volumes) > 0).all())
+    parts = _parts(twin)
+    return bool((np.bincount(parts, weights=volumes)[np.unique(parts)] > 0).all())
 
 
 def _parts(twin: np.ndarray) -> np.ndarray:
-    """Each triangle's connected part: triangles are joined where edge e of one is the twin
-    (the same edge run the other way) of an edge of the other."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    faces = len(twin) // 3
-    joins = coo_matrix((np.ones(len(twin), dtype=np.int8), (np.arange(len(twin)) // 3,
-                                                          twin // 3)), shape=(faces, faces))
-    return connected_components(joins, directed=False)[1]
+    """Each triangle's connected part, as the smallest triangle index in it: triangles are
+    joined where edge e of one is the twin (the same edge run the other way) of an edge of
+    the other. Hooking and pointer jumping, vectorised: each round hooks every part's root
+    to the smallest root it touches, then follows parents to the roots; a few rounds join a
+    mesh (no SciPy: its import alone took 0.55 s of a viewer's start)."""
+    edges = np.arange(len(twin))
+    one = edges < twin  # each joined pair of edges once
+    a, b = edges[one] // 3, twin[one] // 3
+    parent = np.arange(len(twin) // 3)
+    while True:
+        root_a, root_b = parent[a], parent[b]
+        apart = root_a != root_b
+        if not apart.any():
+            return parent
+        low, high = np.minimum(root_a[apart], root_b[apart]), np.maximum(root_a[apart],
+                                                                         root_b[apart])
+        order = np.argsort(-low, kind="stable")  # the smallest root written last: it stays
+        parent[high[order]] = low[order]
+        while True:  # every triangle to its root
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
 
 
 def beyond_near_plane(prepared: PreparedScene, uniforms: FrameUniforms) -> bool:

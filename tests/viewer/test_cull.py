@@ -103,3 +103,36 @@ def test_the_viewer_skips_back_faces_only_when_the_rule_allows(egl_ctx, tmp_path
         assert np.count_nonzero(core.image() != shown) > 0  # culling here would be wrong
     finally:
         core.release()
+
+
+def test_the_parts_are_scipys_connected_components():
+    """The viewer's own labelling (no SciPy import at run time) against SciPy's, on meshes of
+    one to five separate spheres with their triangles shuffled: the same partition, each part
+    named by its smallest triangle index."""
+    import trimesh
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from app.viewer.cull import _parts
+
+    rng = np.random.default_rng(3)
+    for count in range(1, 6):
+        spheres = [trimesh.creation.icosphere(int(rng.integers(0, 3))) for _ in range(count)]
+        for k, sphere in enumerate(spheres):
+            sphere.apply_translation([3.0 * k, 0.0, 0.0])
+        faces = trimesh.util.concatenate(spheres).faces
+        faces = faces[rng.permutation(len(faces))]
+        vertices = int(faces.max()) + 1
+        start, end = faces.ravel(), faces[:, [1, 2, 0]].ravel()
+        keys = start * vertices + end
+        order = np.argsort(keys)
+        twin = order[np.searchsorted(keys[order], end * vertices + start)]
+        ours = _parts(twin)
+        edges = np.arange(len(twin))
+        n, theirs = connected_components(
+            coo_matrix((np.ones(len(twin)), (edges // 3, twin // 3)),
+                       shape=(len(faces), len(faces))), directed=False)
+        assert n == count
+        labels = np.unique(ours)
+        assert len(set(zip(ours.tolist(), theirs.tolist(), strict=True))) == n == len(labels)
+        assert all(label == np.flatnonzero(ours == label).min() for label in labels)
