@@ -407,31 +407,43 @@ static void joined_part(void *context, int t, int n) {
 static void walk_part(void *context, int t, int n) {
     fans_t *c = context;
     int64_t low = part(c->vertex_count, t, n), high = part(c->vertex_count, t + 1, n);
-    for (int64_t v = low; v < high; v++) c->valence[v] = 0;
+    for (int64_t v = low; v < high; v++) {
+        c->valence[v] = 0;
+        c->several[v] = 1;  /* until its walk says otherwise (a vertex of no corner stays) */
+    }
     for (int64_t k = 0; k < 3 * c->face_count; k++) {  /* each thread: its vertices' corners */
         int64_t v = c->faces[k];
         if (v < low || v >= high) continue;
         c->valence[v]++;
         c->start[v] = (int32_t)k;  /* the last corner of each vertex */
     }
-    int64_t split = 0;
-    for (int64_t v = low; v < high; v++) {
+    /* The walks in corner order (each vertex at its last corner), not vertex order: a fan's
+       corners lie near the corners of the faces around it, which the faces' order keeps
+       together better than a file's vertex numbering does (measured at 5.2M faces: this
+       pass 249 -> 176-192 ms on one thread, 150 -> 143 ms on two, interleaved). Whether the
+       corners make one fan does not depend on where the walk starts: a corner's successor is
+       a corner of the same vertex, so the walk returns after exactly its corner count only
+       when they are one cycle. */
+    int64_t one_fans = 0;
+    for (int64_t k = 0; k < 3 * c->face_count; k++) {
+        int64_t v = c->faces[k];
+        if (v < low || v >= high || c->start[v] != k) continue;
         int64_t corner_count = c->valence[v];
         int one_fan = 0;
-        if (corner_count > 0 && corner_count <= c->walk_limit) {
-            int32_t begin = c->start[v], current = begin;
+        if (corner_count <= c->walk_limit) {
+            int32_t current = (int32_t)k;
             for (int64_t step = 1; step <= corner_count; step++) {
                 current = c->successor[current];
-                if (current == begin) {
+                if (current == k) {
                     one_fan = step == corner_count;
                     break;
                 }
             }
         }
         c->several[v] = (uint8_t)!one_fan;
-        split += !one_fan;
+        one_fans += one_fan;
     }
-    c->split[t] = split;
+    c->split[t] = (high - low) - one_fans;
 }
 
 /* Crease fans, up to the general search: the rotation about each vertex across the pairs
