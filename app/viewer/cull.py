@@ -34,15 +34,15 @@ def closed_outward(mesh: MeshWithNormals) -> bool:
     faces = welded.reshape(-1)[mesh.faces]
     count = int(welded.max()) + 1
     start, end = faces.ravel(), faces[:, [1, 2, 0]].ravel()
-    keys = start * count + end
+    keys, reversed_keys = start * count + end, end * count + start
     order = np.argsort(keys)
     directed = keys[order]
     if np.any(directed[1:] == directed[:-1]):
         return False  # an edge run twice the same way: inconsistent winding
-    if not np.array_equal(directed, np.sort(end * count + start)):
+    if not np.array_equal(directed, np.sort(reversed_keys)):
         return False
     # every edge a->b now has its twin b->a: where it lies among the sorted edges
-    twin = order[np.searchsorted(directed, end * count + start)]
+    twin = order[np.searchsorted(directed, reversed_keys)]
     p = mesh.positions[mesh.faces]
     volumes = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0
     parts = _parts(twin)
@@ -64,10 +64,10 @@ def _parts(twin: np.ndarray) -> np.ndarray:
         apart = root_a != root_b
         if not apart.any():
             return parent
-        low, high = np.minimum(root_a[apart], root_b[apart]), np.maximum(root_a[apart],
-                                                                         root_b[apart])
-        order = np.argsort(-low, kind="stable")  # the smallest root written last: it stays
-        parent[high[order]] = low[order]
+        root_a, root_b = root_a[apart], root_b[apart]
+        # each larger root hooked to the smallest root it meets (parent[x] <= x throughout:
+        # no cycle can form, and every round leaves fewer roots)
+        np.minimum.at(parent, np.maximum(root_a, root_b), np.minimum(root_a, root_b))
         while True:  # every triangle to its root
             grand = parent[parent]
             if np.array_equal(grand, parent):
