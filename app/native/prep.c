@@ -63,6 +63,13 @@ static void in_parallel(int threads, work_fn work, void *context) {
     }
 }
 
+/* The sum of the threads' counts (unused threads' entries are zero). */
+static int64_t summed(const int64_t per_thread[MAX_THREADS]) {
+    int64_t total = 0;
+    for (int t = 0; t < MAX_THREADS; t++) total += per_thread[t];
+    return total;
+}
+
 /* The t-th of n near-equal parts of 0..count. */
 static inline int64_t part(int64_t count, int t, int n) { return count * t / n; }
 
@@ -116,9 +123,7 @@ int64_t sl_solid_faces(const double *pos, const int32_t *faces, int64_t face_cou
                        double sine, uint8_t *solid, uint8_t *used, int threads) {
     solid_t c = {pos, faces, face_count, sine, solid, used, {0}};
     in_parallel(threads, solid_part, &c);
-    int64_t count = 0;
-    for (int t = 0; t < MAX_THREADS; t++) count += c.count[t];
-    return count;
+    return summed(c.count);
 }
 
 /* ---- normals: unit face normals and weighted sums per vertex ----------------------------- */
@@ -463,9 +468,7 @@ int64_t sl_fans(const int32_t *faces, int64_t face_count, int64_t vertex_count,
         in_parallel(threads, rotation_part, &c);
     in_parallel(threads, joined_part, &c);  /* where every corner is in a pair, it writes all */
     in_parallel(threads, walk_part, &c);
-    int64_t split = 0;
-    for (int t = 0; t < MAX_THREADS; t++) split += c.split[t];
-    return split;
+    return summed(c.split);
 }
 
 /* ---- the shared layout's vanish check ------------------------------------------------------ */
@@ -549,9 +552,7 @@ int64_t sl_unit_sums(const double *sums, int64_t row_stride, const double *total
                      uint8_t *cancelled, int threads) {
     unit_t c = {sums, total, row_stride, total_stride, count, cancel, unit, cancelled, {0}};
     in_parallel(threads, unit_part, &c);
-    int64_t found = 0;
-    for (int t = 0; t < MAX_THREADS; t++) found += c.found[t];
-    return found;
+    return summed(c.found);
 }
 
 /* ---- welding: a hash of each row --------------------------------------------------------- */
