@@ -25,6 +25,7 @@ import sys  # noqa: E402
 # phase, module, attribute path. Order is the order of the table bench_scale prints.
 PHASES = (
     ("read", "app.meshes.files", "read_mesh_file"),
+    ("renumber", "app.meshes.vertex_order", "in_first_use_order"),
     ("validate", "app.meshes.mesh_file", "validated"),
     ("weld", "app.meshes.with_normals", "weld_rows"),
     # closed or open, and the signed volume: edge pairs (handed on to crease grouping) and a

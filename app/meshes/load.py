@@ -18,8 +18,10 @@ def read_mesh_parts(spec: str) -> MeshFile:
 
         return builtin_file(spec, *mesh_builtins.builtin_arrays(spec))
     from app.meshes import files as mesh_files
+    from app.meshes.vertex_order import in_first_use_order
 
-    return MeshFile(spec, mesh_files.read_mesh_file(spec))
+    return MeshFile(spec, in_first_use_order(mesh_files.read_mesh_file(spec),
+                                                 in_place=True))
 
 
 def load_mesh(spec: str) -> MeshData:

@@ -35,6 +35,8 @@ _SIGNATURES = {  # (result, arguments); every function's last argument is the th
     "sl_interleave": (None, [_VOID, _I64, _VOID, _I64, _I64, _INT]),
     "sl_recentre": (None, [_VOID, _I64, _VOID, _VOID, _INT]),
     "sl_copy_rows": (None, [_VOID, _I64, _I64, _I64, _VOID, _INT]),
+    "sl_first_use": (_I64, [_VOID, _I64, _I64, _VOID, _VOID, _VOID, _VOID]),
+    "sl_gather_rows": (None, [_VOID, _VOID, _I64, _VOID, _INT]),
 }
 WEIGHTINGS = {"angle": 0, "area": 1, "uniform": 2}
 CHUNK = 1 << 17  # faces per step of the normals' pass: its corner weights (3 MB) stay in cache
@@ -158,6 +160,34 @@ class Passes:
         out = np.empty(view.shape, dtype=view.dtype)
         self.sl_copy_rows(_at(view), view.strides[0], view.shape[1] * view.itemsize,
                           len(view), _at(out), self.threads)
+        return out
+
+    def first_use(self, faces, vertex_count, in_place=False):
+        """vertex_order.first_use_order on int32 faces: (order int32 (V,), the faces in the
+        new numbers: `faces` itself where in_place and it is a writeable C-contiguous int32
+        array) or
+        None where the numbering is already that; False where an index is outside
+        0..vertex_count - 1 (faces are then as given). One thread: each number depends on
+        the corners before it."""
+        given = faces
+        faces = _rows(faces, np.int32)
+        new_index = np.empty(vertex_count, dtype=np.int32)
+        order = np.empty(vertex_count, dtype=np.int32)
+        in_place = in_place and faces is given and faces.flags.writeable
+        renumbered = faces if in_place else np.empty_like(faces)
+        identity = ctypes.c_int32(0)
+        used = self.sl_first_use(_at(faces), faces.size, vertex_count, _at(new_index),
+                                 _at(order), _at(renumbered), ctypes.byref(identity))
+        if used < 0:
+            return False
+        return None if identity.value else (order, renumbered)
+
+    def gathered_rows(self, rows, order):
+        """np.take(rows, order, axis=0) for (V, 3) float64 rows: the same array."""
+        rows = _rows(rows, np.float64)
+        order = np.ascontiguousarray(order, dtype=np.int32)
+        out = np.empty((len(order), 3))
+        self.sl_gather_rows(_at(rows), _at(order), len(order), _at(out), self.threads)
         return out
 
     def recentred(self, rows, center):

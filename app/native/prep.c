@@ -555,6 +555,85 @@ int64_t sl_unit_sums(const double *sums, int64_t row_stride, const double *total
     return summed(c.found);
 }
 
+/* ---- vertices numbered in the order the faces first use them ------------------------------ */
+
+/* vertex_order.first_use_order: new_index[v] is the rank of vertex v's first corner among the
+   used vertices' first corners (corners in order); vertices no corner uses follow, in their
+   own order. order[r] is the vertex numbered r. renumbered (corners; it may be faces itself)
+   gets the faces in the new numbers, written only where *identity comes back 0 (the numbering
+   is not the given one). Returns the count of used vertices, or -1 at the first index outside
+   0..vertex_count - 1 (validation reports those), with faces as they were given. One pass on one thread: each number depends on the corners
+   before it. */
+int64_t sl_first_use(const int32_t *faces, int64_t corners, int64_t vertex_count,
+                     int32_t *new_index, int32_t *order, int32_t *renumbered,
+                     int32_t *identity) {
+    memset(new_index, 0xff, sizeof(int32_t) * (size_t)vertex_count);  /* -1: not used yet */
+    int32_t next = 0;
+    int64_t c = 0;
+    for (; c < corners; c++) {  /* while each new vertex is the next number, nothing to write */
+        uint32_t v = (uint32_t)faces[c];
+        if (v >= (uint64_t)vertex_count) return -1;
+        if (new_index[v] < 0) {
+            if ((int32_t)v != next) break;
+            new_index[v] = next;
+            order[next++] = (int32_t)v;
+        }
+    }
+    int same = c == corners;
+    if (!same) {
+        int64_t written_from = c;
+        if (renumbered != faces) memcpy(renumbered, faces, sizeof(int32_t) * (size_t)c);
+        for (; c < corners; c++) {
+            uint32_t v = (uint32_t)faces[c];
+            if (v >= (uint64_t)vertex_count) {
+                if (renumbered == faces)  /* renumbered in place: each written corner put back */
+                    for (int64_t k = written_from; k < c; k++) renumbered[k] = order[renumbered[k]];
+                return -1;
+            }
+            int32_t r = new_index[v];
+            if (r < 0) {
+                r = next++;
+                new_index[v] = r;
+                order[r] = (int32_t)v;
+            }
+            renumbered[c] = r;
+        }
+    }
+    int64_t used = next;
+    for (int64_t v = 0; v < vertex_count; v++) {
+        if (new_index[v] >= 0) continue;
+        same &= v == next;
+        new_index[v] = next;
+        order[next++] = (int32_t)v;
+    }
+    *identity = same;
+    return used;
+}
+
+typedef struct {
+    const double *rows;
+    const int32_t *order;
+    int64_t count;
+    double *out;
+} gather_t;
+
+static void gather_part(void *context, int t, int n) {
+    gather_t *c = context;
+    for (int64_t r = part(c->count, t, n); r < part(c->count, t + 1, n); r++) {
+        const double *in = c->rows + 3 * (int64_t)c->order[r];
+        c->out[3 * r] = in[0];
+        c->out[3 * r + 1] = in[1];
+        c->out[3 * r + 2] = in[2];
+    }
+}
+
+/* out[r] = rows[order[r]] for (count, 3) double rows: np.take(rows, order, axis=0). */
+void sl_gather_rows(const double *rows, const int32_t *order, int64_t count, double *out,
+                    int threads) {
+    gather_t c = {rows, order, count, out};
+    in_parallel(threads, gather_part, &c);
+}
+
 /* ---- welding: a hash of each row --------------------------------------------------------- */
 
 typedef struct {
