@@ -8,8 +8,9 @@ Numbered by first use, a face's vertices lie near those of the faces just before
 
 Only the numbering changes: the faces, their order and corner order, and every position,
 normal and colour are the file's. Vertices no face uses keep their order, after the used
-ones (validation drops them). Faces that are not whole numbers within range are left as
-they are, for validation to report (docs/scale.md#vertices-in-first-use-order).
+ones (validation drops them). A part validation will refuse (faces that are not whole
+numbers within range, a coordinate that is not finite) keeps the file's numbering, so that
+its message names the file's own vertex (docs/scale.md#vertices-in-first-use-order).
 """
 
 from __future__ import annotations
@@ -71,24 +72,32 @@ def first_use_order(faces: np.ndarray, vertex_count: int, in_place: bool = False
 
 
 def _renumbered(part: RawPart, in_place: bool) -> RawPart:
-    found = first_use_order(part.faces, len(part.positions), in_place)
+    positions = np.asarray(part.positions)
+    if positions.ndim != 2 or positions.dtype.kind not in "iuf":
+        return part  # for validation to refuse
+    found = first_use_order(part.faces, len(positions), in_place)
     if found is None:
         return part
     order, faces = found
     native = passes(len(faces))
-    positions = np.asarray(part.positions)
-    if native is not None and positions.dtype == np.float64 and positions.shape[1:] == (3,):
-        gathered = native.gathered_rows(positions, order)
-        if in_place and positions.flags.c_contiguous and positions.flags.writeable:
-            # copied back into the reader's array and the gathered one freed at once: the
-            # heap is left as it would be without renumbering (a kept second array moves
-            # the driver's buffers later on: measured 674-711 MB -> 711-748 MB at 5M faces)
-            positions[...] = gathered
-            del gathered
-        else:
-            positions = gathered
+    if native is not None and positions.dtype == np.float64 and positions.shape[1] == 3:
+        gathered, unfinished = native.gathered_rows(positions, order)
     else:
-        positions = np.take(positions, order, axis=0)
+        gathered = np.take(positions, order, axis=0)
+        unfinished = not np.isfinite(gathered).all()
+    if unfinished:  # validation names the first such vertex: the file's number, not ours
+        if faces is part.faces:  # renumbered where it lay: put back
+            faces[...] = np.take(order, faces)
+        return part
+    if in_place and gathered.shape == positions.shape and positions.flags.c_contiguous \
+            and positions.flags.writeable and positions.dtype == gathered.dtype:
+        # copied back into the reader's array and the gathered one freed at once: the heap
+        # is left as it would be without renumbering (a kept second array moved the
+        # driver's buffers to fresh memory later on: 674-711 MB -> 711-748 MB at 5M faces)
+        positions[...] = gathered
+        del gathered
+    else:
+        positions = gathered
     return replace(part, positions=positions, faces=faces,
                    normals=_taken(part.normals, order), colors=_taken(part.colors, order))
 

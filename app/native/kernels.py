@@ -36,7 +36,7 @@ _SIGNATURES = {  # (result, arguments); every function's last argument is the th
     "sl_recentre": (None, [_VOID, _I64, _VOID, _VOID, _INT]),
     "sl_copy_rows": (None, [_VOID, _I64, _I64, _I64, _VOID, _INT]),
     "sl_first_use": (_I64, [_VOID, _I64, _I64, _VOID, _VOID, _VOID, _VOID]),
-    "sl_gather_rows": (None, [_VOID, _VOID, _I64, _VOID, _INT]),
+    "sl_gather_rows": (_I64, [_VOID, _VOID, _I64, _VOID, _INT]),
 }
 WEIGHTINGS = {"angle": 0, "area": 1, "uniform": 2}
 CHUNK = 1 << 17  # faces per step of the normals' pass: its corner weights (3 MB) stay in cache
@@ -183,12 +183,14 @@ class Passes:
         return None if identity.value else (order, renumbered)
 
     def gathered_rows(self, rows, order):
-        """np.take(rows, order, axis=0) for (V, 3) float64 rows: the same array."""
+        """(np.take(rows, order, axis=0) for (V, 3) float64 rows: the same array, how many of
+        the rows have a coordinate that is not finite)."""
         rows = _rows(rows, np.float64)
         order = np.ascontiguousarray(order, dtype=np.int32)
         out = np.empty((len(order), 3))
-        self.sl_gather_rows(_at(rows), _at(order), len(order), _at(out), self.threads)
-        return out
+        unfinished = self.sl_gather_rows(_at(rows), _at(order), len(order), _at(out),
+                                         self.threads)
+        return out, int(unfinished)
 
     def recentred(self, rows, center):
         """rows - center for (V, 3) float64 rows: the same differences, a new array."""

@@ -615,23 +615,29 @@ typedef struct {
     const int32_t *order;
     int64_t count;
     double *out;
+    int64_t unfinished[MAX_THREADS];
 } gather_t;
 
 static void gather_part(void *context, int t, int n) {
     gather_t *c = context;
+    int64_t unfinished = 0;
     for (int64_t r = part(c->count, t, n); r < part(c->count, t + 1, n); r++) {
         const double *in = c->rows + 3 * (int64_t)c->order[r];
         c->out[3 * r] = in[0];
         c->out[3 * r + 1] = in[1];
         c->out[3 * r + 2] = in[2];
+        unfinished += !(isfinite(in[0]) && isfinite(in[1]) && isfinite(in[2]));
     }
+    c->unfinished[t] = unfinished;
 }
 
-/* out[r] = rows[order[r]] for (count, 3) double rows: np.take(rows, order, axis=0). */
-void sl_gather_rows(const double *rows, const int32_t *order, int64_t count, double *out,
-                    int threads) {
-    gather_t c = {rows, order, count, out};
+/* out[r] = rows[order[r]] for (count, 3) double rows: np.take(rows, order, axis=0). Returns
+   how many rows have a coordinate that is not finite (NaN or infinite). */
+int64_t sl_gather_rows(const double *rows, const int32_t *order, int64_t count, double *out,
+                       int threads) {
+    gather_t c = {rows, order, count, out, {0}};
     in_parallel(threads, gather_part, &c);
+    return summed(c.unfinished);
 }
 
 /* ---- welding: a hash of each row --------------------------------------------------------- */

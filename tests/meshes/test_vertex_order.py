@@ -203,8 +203,8 @@ def test_parts_that_share_an_index_array_are_not_renumbered_in_place(code):
 
 
 def test_in_place_a_single_part_s_positions_come_back_in_the_reader_s_array(code):
-    """The same part as renumbered into new arrays; compiled, the positions come back in the
-    reader's own array (the gathered copy freed at once)."""
+    """The same part as renumbered into new arrays, its positions back in the reader's own
+    array (the gathered copy freed at once)."""
     positions, faces = _sphere(2, 9)
     expected = in_first_use_order(RawMesh([RawPart("", positions.copy(), faces.copy())]))
     given_positions, given_faces = positions.copy(), faces.astype(np.int32)
@@ -213,4 +213,27 @@ def test_in_place_a_single_part_s_positions_come_back_in_the_reader_s_array(code
     np.testing.assert_array_equal(new.positions, expected.parts[0].positions)
     np.testing.assert_array_equal(new.faces, expected.parts[0].faces)
     assert new.faces is given_faces
-    assert (new.positions is given_positions) == (code == "compiled")
+    assert new.positions is given_positions
+
+
+@pytest.mark.parametrize("in_place", [False, True])
+def test_a_part_with_a_coordinate_not_finite_keeps_the_file_s_numbering(code, in_place):
+    """Validation names the first vertex that is not finite: the file's number for it."""
+    positions, faces = _sphere(2, 10)
+    positions[17, 1] = np.nan
+    given_positions, given_faces = positions.copy(), faces.astype(np.int32)
+    raw = RawMesh([RawPart("", given_positions, given_faces)])
+    assert in_first_use_order(raw, in_place=in_place) is raw
+    np.testing.assert_array_equal(given_positions, positions)
+    np.testing.assert_array_equal(given_faces, faces)
+
+
+def test_the_message_names_the_file_s_vertex(code, tmp_path):
+    positions, faces = _sphere(3, 11)
+    positions[123] = [np.inf, 0.0, 0.0]
+    path = tmp_path / "bad.off"
+    path.write_text("OFF\n" + f"{len(positions)} {len(faces)} 0\n"
+                    + "".join(f"{x} {y} {z}\n" for x, y, z in positions)
+                    + "".join(f"3 {a} {b} {c}\n" for a, b, c in faces))
+    with pytest.raises(ShadelabError, match="the first is vertex 123"):
+        load_mesh(str(path))
