@@ -10,7 +10,6 @@ run their NumPy code.
 from __future__ import annotations
 
 import ctypes
-import mmap
 import os
 
 import numpy as np
@@ -166,13 +165,14 @@ class Passes:
     def first_use(self, faces, vertex_count, in_place=False):
         """vertex_order.first_use_order on int32 faces: (order int32 (V,), the faces in the
         new numbers: `faces` itself where in_place and it is a writeable C-contiguous int32
-        array) or None where the numbering is already that; False where an index is outside
+        array) or
+        None where the numbering is already that; False where an index is outside
         0..vertex_count - 1 (faces are then as given). One thread: each number depends on
         the corners before it."""
         given = faces
         faces = _rows(faces, np.int32)
-        new_index = _outside_heap(vertex_count, np.int32)
-        order = _outside_heap(vertex_count, np.int32)
+        new_index = np.empty(vertex_count, dtype=np.int32)
+        order = np.empty(vertex_count, dtype=np.int32)
         in_place = in_place and faces is given and faces.flags.writeable
         renumbered = faces if in_place else np.empty_like(faces)
         identity = ctypes.c_int32(0)
@@ -187,7 +187,7 @@ class Passes:
         the rows have a coordinate that is not finite)."""
         rows = _rows(rows, np.float64)
         order = np.ascontiguousarray(order, dtype=np.int32)
-        out = _outside_heap((len(order), 3), np.float64)
+        out = np.empty((len(order), 3))
         unfinished = self.sl_gather_rows(_at(rows), _at(order), len(order), _at(out),
                                          self.threads)
         return out, int(unfinished)
@@ -230,17 +230,6 @@ def _strided_rows(array, dtype=np.float64) -> np.ndarray:
     if array.dtype != dtype or array.strides[1] != size or array.strides[0] % size:
         array = _rows(array, dtype)
     return array
-
-
-def _outside_heap(shape, dtype) -> np.ndarray:
-    """An array in pages of its own (an anonymous mapping, returned to the system when the
-    array goes): for the renumbering's temporaries, which come and go before the rest of the
-    capture allocates. In the heap, their holes moved the driver's later copies to fresh
-    memory (peak 711-748 MB against 674-711 MB at 5M faces: docs/scale.md)."""
-    dtype = np.dtype(dtype)
-    count = int(np.prod(shape))
-    pages = mmap.mmap(-1, max(1, count * dtype.itemsize))
-    return np.frombuffer(pages, dtype=dtype, count=count).reshape(shape)
 
 
 def _at(array: np.ndarray) -> int:
