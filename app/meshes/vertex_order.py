@@ -27,10 +27,9 @@ from app.native import passes
 def in_first_use_order(raw: RawMesh, in_place: bool = False) -> RawMesh:
     """The file's parts, each renumbered (the RawMesh itself where none changes). in_place:
     the parts' faces and positions may be renumbered where they lie, for a reader's own arrays
-    that nothing else holds (a 5M-face mesh's are 120 MB: no second copy, and the heap is laid
-    out for the rest of the capture as it would be without renumbering). Only a file of one
-    part is renumbered in place: parts can share one index array (a glTF mesh under two
-    nodes)."""
+    that nothing else holds (a 5M-face mesh's are 120 MB: no second copy is kept). Only a
+    file of one part is renumbered in place: parts can share one index array (a glTF mesh
+    under two nodes)."""
     in_place = in_place and len(raw.parts) == 1
     parts = [_renumbered(part, in_place) for part in raw.parts]
     if all(new is old for new, old in zip(parts, raw.parts, strict=True)):

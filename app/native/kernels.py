@@ -165,8 +165,7 @@ class Passes:
     def first_use(self, faces, vertex_count, in_place=False):
         """vertex_order.first_use_order on int32 faces: (order int32 (V,), the faces in the
         new numbers: `faces` itself where in_place and it is a writeable C-contiguous int32
-        array) or
-        None where the numbering is already that; False where an index is outside
+        array) or None where the numbering is already that; False where an index is outside
         0..vertex_count - 1 (faces are then as given). One thread: each number depends on
         the corners before it."""
         given = faces

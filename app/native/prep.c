@@ -562,8 +562,8 @@ int64_t sl_unit_sums(const double *sums, int64_t row_stride, const double *total
    own order. order[r] is the vertex numbered r. renumbered (corners; it may be faces itself)
    gets the faces in the new numbers, written only where *identity comes back 0 (the numbering
    is not the given one). Returns the count of used vertices, or -1 at the first index outside
-   0..vertex_count - 1 (validation reports those), with faces as they were given. One pass on one thread: each number depends on the corners
-   before it. */
+   0..vertex_count - 1 (validation reports those), with faces as they were given. One pass
+   on one thread: each number depends on the corners before it. */
 int64_t sl_first_use(const int32_t *faces, int64_t corners, int64_t vertex_count,
                      int32_t *new_index, int32_t *order, int32_t *renumbered,
                      int32_t *identity) {
@@ -586,8 +586,9 @@ int64_t sl_first_use(const int32_t *faces, int64_t corners, int64_t vertex_count
         for (; c < corners; c++) {
             uint32_t v = (uint32_t)faces[c];
             if (v >= (uint64_t)vertex_count) {
-                if (renumbered == faces)  /* renumbered in place: each written corner put back */
-                    for (int64_t k = written_from; k < c; k++) renumbered[k] = order[renumbered[k]];
+                if (renumbered == faces)  /* in place: each corner written is put back */
+                    for (int64_t k = written_from; k < c; k++)
+                        renumbered[k] = order[renumbered[k]];
                 return -1;
             }
             int32_t r = new_index[v];
