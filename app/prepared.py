@@ -114,6 +114,13 @@ class MeshCache:
                 self.laid_out[key] = (mesh, MeshLayouts(mesh))
         return self._used(self.laid_out, key)
 
+    def let_sources_go(self) -> None:
+        """The files as read and their validated meshes let go; the prepared meshes and their
+        layouts stay. For a command that has prepared everything it will draw: the file's
+        arrays (120 MB at 5M faces) are free before the driver copies the buffers."""
+        self.loaded.clear()
+        self.meshes.clear()
+
     def _used(self, table: dict, key):
         table[key] = table.pop(key)  # most recently used last
         while self.limit is not None and len(table) > self.limit:

@@ -49,9 +49,11 @@ def render_modes(path, modes: list[str | None], size, engine_name: str, samples:
     given, overrides the scene's."""
     cache = MeshCache()  # one command's meshes: loading and preparing share them
     scene = load(path, cache).with_render(size=size and tuple(size))
+    scenes = [prepare_scene(scene.with_render(specular_model=model), cache)
+              for model in specular_models]
+    cache.let_sources_go()  # everything drawn is prepared: the file's arrays are not needed
     frames = []
-    for model in specular_models:
-        prepared = prepare_scene(scene.with_render(specular_model=model), cache)
+    for prepared in scenes:
         frames += [render_frame(prepared, mode, engine_name=engine_name, samples=samples,
                                 analysis=analysis) for mode in modes]
     for frame in frames:

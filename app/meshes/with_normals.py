@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.errors import ShadelabError
-from app.meshes.mesh_data import INDEX_TYPE, MeshData
+from app.meshes.mesh_data import INDEX_TYPE, MeshData, MeshOrigin
 from app.meshes.normals import group_normals, unit_rows, vertex_sums
 from app.meshes.orientation import (
     VolumeSum,
@@ -36,7 +36,7 @@ class MeshWithNormals:
     welded_vertices: int  # vertex count after welding by position
     crease_splits: int  # vertices added by crease splitting
     watertight: bool  # every edge (of the position-welded mesh) shared by exactly two faces
-    source: MeshData
+    source: MeshOrigin  # the validated mesh's names and counts (not its arrays)
     warnings: tuple[str, ...] = ()  # the source's warnings and any found while preparing
     colors: np.ndarray | None = None  # (V, 3) float64 per-vertex kd, or None
     closed: bool = False  # watertight and consistently wound (app/meshes/orientation.py)
@@ -159,7 +159,7 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     native = passes(len(positions))
     recentred = positions - center if native is None else native.recentred(positions, center)
     return MeshWithNormals(recentred, vertex_normals, faces, center, source,
-                           len(welded_first), int(splits), bool(watertight), mesh,
+                           len(welded_first), int(splits), bool(watertight), mesh.origin(),
                            tuple(warnings), colors=colors, closed=oriented.closed,
                            signed_volume=volume,
                            winding_reversed=reverse, colour_splits=colour_splits)
