@@ -31,6 +31,8 @@ def write_numberings(subdivisions: int, folder: Path) -> None:
     sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
     count = len(sphere.vertices)
     shuffled = np.random.default_rng(0).permutation(count)  # new number -> old vertex
+    # (computed here, not by app.meshes.vertex_order: the control must not come from the code
+    # it checks)
     first_use = np.unique(sphere.faces.ravel(), return_index=True)[1].argsort()
     numberings = dict(zip(NUMBERINGS, (np.arange(count), shuffled, first_use), strict=True))
     for name, order in numberings.items():

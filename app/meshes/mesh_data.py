@@ -40,22 +40,21 @@ class MeshData:
     def origin(self) -> MeshOrigin:
         """Its names and counts without its arrays: what a prepared mesh keeps of it."""
         return MeshOrigin(self.name, self.file_vertices, self.file_faces, self.dropped_faces,
-                          self.warnings, self.parts, self.material)
+                          self.parts)
 
 
 @dataclass(frozen=True)
 class MeshOrigin:
     """What a prepared mesh keeps of the validated mesh it was made from: its names and
     counts, not its arrays, so that a command that has prepared what it draws can let the
-    file's arrays go (120 MB at 5M faces: docs/scale.md#file-arrays-let-go-once-prepared)."""
+    file's arrays go (120 MB at 5M faces: docs/scale.md#file-arrays-let-go-once-prepared).
+    Its warnings travel in the prepared mesh's own."""
 
     name: str
     file_vertices: int
     file_faces: int
     dropped_faces: int
-    warnings: tuple[str, ...] = ()
     parts: tuple = ()
-    material: object | None = None
 
 
 def mesh_from_arrays(positions, faces, normals=None, name: str = "arrays",

@@ -3,8 +3,8 @@
 A file's numbering can scatter the vertices of neighbouring faces through memory: an
 ico-sphere's subdivision numbers each level's midpoints after every coarser vertex, so the
 three corners of one face lie megabytes apart. Every pass that reads a face's vertices (the
-normals, the edge pairs, the crease fans) and the GPU's vertex fetch then wait on memory.
-Numbered by first use, a face's vertices lie near those of the faces just before it.
+normals, the edge pairs, the crease fans) then waits on memory. Numbered by first use, a
+face's vertices lie near those of the faces just before it.
 
 Only the numbering changes: the faces, their order and corner order, and every position,
 normal and colour are the file's. Vertices no face uses keep their order, after the used
@@ -46,15 +46,12 @@ def first_use_order(faces: np.ndarray, vertex_count: int, in_place: bool = False
     if faces.ndim != 2 or faces.size == 0 or faces.dtype.kind not in "iu":
         return None
     native = passes(len(faces))
-    if native is not None:
-        if faces.dtype != INDEX_TYPE:  # validation narrows them so anyway
-            if faces.min() < 0 or faces.max() >= vertex_count:
-                return None
-            faces = faces.astype(INDEX_TYPE)
-        found = native.first_use(faces, vertex_count, in_place)
+    if native is None or faces.dtype != INDEX_TYPE:  # (the compiled pass checks int32 ones)
+        if faces.min() < 0 or faces.max() >= vertex_count:
+            return None
+    if native is not None:  # other index types narrowed, as validation narrows them anyway
+        found = native.first_use(faces.astype(INDEX_TYPE, copy=False), vertex_count, in_place)
         return None if found is False else found
-    if faces.min() < 0 or faces.max() >= vertex_count:
-        return None
     corners = faces.reshape(-1)
     first = np.full(vertex_count, corners.size, dtype=np.int64)  # unused: after every corner
     np.minimum.at(first, corners, np.arange(corners.size))
@@ -88,11 +85,9 @@ def _renumbered(part: RawPart, in_place: bool) -> RawPart:
         if faces is part.faces:  # renumbered where it lay: put back
             faces[...] = np.take(order, faces)
         return part
-    if in_place and gathered.shape == positions.shape and positions.flags.c_contiguous \
-            and positions.flags.writeable and positions.dtype == gathered.dtype:
-        # copied back into the reader's array and the gathered one freed at once: the heap
-        # is left as it would be without renumbering (a kept second array moved the
-        # driver's buffers to fresh memory later on: 674-711 MB -> 711-748 MB at 5M faces)
+    if in_place and positions.flags.c_contiguous and positions.flags.writeable:
+        # copied back into the reader's array and the gathered one freed at once (a kept
+        # second array raised the peak: 674-711 MB -> 711-748 MB at 5M faces)
         positions[...] = gathered
         del gathered
     else:

@@ -73,7 +73,7 @@ def test_a_numbering_that_is_already_first_use_is_left_alone(code):
     assert in_first_use_order(raw) is raw
 
 
-def test_the_compiled_pass_writes_the_faces_only_once_they_differ(code):
+def test_a_numbering_that_departs_part_way(code):
     """Identity for a while, then a vertex out of turn: the corners before it are copied."""
     faces = np.array([[0, 1, 2], [2, 1, 3], [5, 4, 0]], dtype=np.int32)
     order, renumbered = first_use_order(faces, 7)
