@@ -78,14 +78,49 @@ def face_geometry(positions: np.ndarray, faces: np.ndarray):
 
 
 def _corner_angles(double_area, aa, ab) -> np.ndarray:
-    # all pairs of a triangle's edges have the same |cross|, so arctan2(|cross|, dot) gives
+    # all pairs of a triangle's edges have the same |cross|, so atan2(|cross|, dot) gives
     # each angle (accurate for any shape); dots a.b at corner 0 and (-a).(b - a) at corner 1;
     # the third is what remains of pi (to a few ulps of pi)
     angles = np.empty((len(double_area), 3))
-    angles[:, 0] = np.arctan2(double_area, ab)
-    angles[:, 1] = np.arctan2(double_area, aa - ab)
+    angles[:, 0] = corner_angle(double_area, ab)
+    angles[:, 1] = corner_angle(double_area, aa - ab)
     angles[:, 2] = np.maximum(np.pi - angles[:, 0] - angles[:, 1], 0.0)
     return angles
+
+
+# Cephes' arctangent: atan(u) = u + u z P(z) / Q(z), z = u^2, for |u| <= 0.66 (a 4/5 rational)
+_ATAN_P = (-8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1,
+           -1.228866684490136173410e2, -6.485021904942025371773e1)
+_ATAN_Q = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2,
+           4.853903996359136964868e2, 1.945506571482613964425e2)
+_MOREBITS = 6.123233995736765886130e-17  # pi / 2 - (the double nearest pi / 2)
+
+
+def corner_angle(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """atan2(y, x) for y >= 0 (twice a triangle's area, and a dot product of its edges),
+    within 2 ulp of np.arctan2 and 1.6 times as fast compiled (docs/scale.md#corner-angles);
+    the compiled pass computes the same, bit for bit. With y = 0 it is exactly arctan2's
+    (0, or pi where x is negative or -0.0)."""
+    ax = np.abs(x)
+    low, high = np.minimum(ax, y), np.maximum(ax, y)
+    a = _atan_unit(low / np.where(high > 0, high, 1.0))
+    wide, forward = ax >= y, ~np.signbit(x)  # wide: within pi/4 of 0 or of pi
+    base = np.where(wide, np.where(forward, 0.0, np.pi), np.pi / 2)
+    extra = np.where(wide, np.where(forward, 0.0, 2 * _MOREBITS), _MOREBITS)
+    return base + (extra + np.where(wide == forward, a, -a))
+
+
+def _atan_unit(t: np.ndarray) -> np.ndarray:
+    """atan(t) for 0 <= t <= 1: above 0.66 through atan((t - 1) / (1 + t)) + pi/4."""
+    k = (t > 0.66).astype(np.float64)
+    u = (t - k) / (1.0 + k * t)  # t itself where k = 0
+    z = u * u
+    p, q = _ATAN_P[0], z + _ATAN_Q[0]
+    for p_next, q_next in zip(_ATAN_P[1:], _ATAN_Q[1:], strict=True):
+        p = p * z + p_next
+        q = q * z + q_next
+    r = u * (z * p / q) + u
+    return k * (np.pi / 4) + (r + k * (0.5 * _MOREBITS))
 
 
 def corner_weights(weighting: str, double_area: np.ndarray, angles: np.ndarray | None):

@@ -2,7 +2,7 @@
 
 Each function computes what the NumPy code it stands in for computes, bit for bit: the same
 IEEE double operations in the same order, with no fused multiply-add (built with
--ffp-contract=off) and the same libm atan2 (docs/scale.md#compiled-passes). The one exception
+-ffp-contract=off), and no libm call but sqrt (docs/scale.md#compiled-passes). The one exception
 is the signed volume, a sum whose order NumPy's einsum chooses: only its sign and a rounded
 value are used (it is summed in blocks of faces, the same blocks for any thread count).
 
@@ -88,6 +88,44 @@ static inline int32_t next_corner(int64_t corner) {
     double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;    \
     double length = sqrt((cx * cx + cz * cz) + cy * cy)
 
+/* ---- corner angles ----------------------------------------------------------------------- */
+
+/* Cephes' arctangent: atan(u) = u + u z P(z) / Q(z), z = u^2, |u| <= 0.66 (a 4/5 rational). */
+static const double ATAN_P[5] = {-8.750608600031904122785e-1, -1.615753718733365076637e1,
+                                 -7.500855792314704667340e1, -1.228866684490136173410e2,
+                                 -6.485021904942025371773e1};
+static const double ATAN_Q[5] = {2.485846490142306297962e1, 1.650270098316988542046e2,
+                                 4.328810604912902668951e2, 4.853903996359136964868e2,
+                                 1.945506571482613964425e2};
+#define MOREBITS 6.123233995736765886130e-17 /* pi / 2 - (the double nearest pi / 2) */
+
+/* atan(t) for 0 <= t <= 1, as normals._atan_unit: above 0.66 through atan((t - 1) / (1 + t)),
+   written without branches (which way they go is unpredictable: many meshes' angles straddle
+   the split). */
+static inline double atan_unit(double t) {
+    double k = t > 0.66 ? 1.0 : 0.0;
+    double u = (t - k) / (1.0 + k * t);  /* t itself where k = 0 */
+    double z = u * u;
+    double p = ATAN_P[0], q = z + ATAN_Q[0];
+    for (int i = 1; i < 5; i++) {
+        p = p * z + ATAN_P[i];
+        q = q * z + ATAN_Q[i];
+    }
+    double r = u * (z * p / q) + u;
+    return k * (PI / 4) + (r + k * (0.5 * MOREBITS));
+}
+
+/* atan2(y, x) for y >= 0, as normals.corner_angle: within 2 ulp of libm's. */
+static inline double corner_angle(double y, double x) {
+    double ax = fabs(x);
+    double lo = ax < y ? ax : y, hi = ax < y ? y : ax;
+    double a = atan_unit(lo / (hi > 0 ? hi : 1.0));
+    int wide = ax >= y, forward = !signbit(x);  /* wide: within pi/4 of 0 or of pi */
+    double base = wide ? (forward ? 0.0 : PI) : PI / 2;
+    double extra = wide ? (forward ? 0.0 : 2 * MOREBITS) : MOREBITS;
+    return base + (extra + (wide == forward ? a : -a));
+}
+
 /* ---- validation: zero-area faces --------------------------------------------------------- */
 
 typedef struct {
@@ -164,8 +202,8 @@ static void faces_part(void *context, int t, int n) {
         normal[2] = cz / divisor;
         if (c->weighting == 0) {  /* the corner angles, as normals._corner_angles */
             double aa = ax * ax + ay * ay + az * az, ab = ax * bx + ay * by + az * bz;
-            w[0] = atan2(length, ab);
-            w[1] = atan2(length, aa - ab);
+            w[0] = corner_angle(length, ab);
+            w[1] = corner_angle(length, aa - ab);
             w[2] = PI - w[0] - w[1];
             if (!(w[2] >= 0.0)) w[2] = 0.0;  /* np.maximum(x, 0.0); x is never NaN */
         } else {

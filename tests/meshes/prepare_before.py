@@ -3,7 +3,8 @@ as the reference they are pinned to (tests/meshes/test_fast_paths.py): edge pair
 stable sort of the full keys, crease grouping with the successor built from it, face
 geometry and the zero-area test over whole arrays, the group normals as three stacked
 bincounts over every corner's stored weight, and the with_normals step made of them. The
-weld, the fan walk and the fan split are the application's own (their logic did not change).
+weld, the fan walk, the fan split and the corner angle (normals.corner_angle) are the
+application's own (their logic did not change, or is pinned elsewhere).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from app.meshes.mesh_data import ZERO_AREA_SINE
-from app.meshes.normals import CANCELLED, corner_weights
+from app.meshes.normals import CANCELLED, corner_angle, corner_weights
 from app.meshes.topology import (
     ANGLE_TOLERANCE,
     _one_fan_vertices,
@@ -42,8 +43,8 @@ def face_geometry(positions, faces):
     double_area = np.sqrt(np.einsum("ij,ij->i", cross, cross))
     normals = cross / np.where(double_area > 0, double_area, 1.0)[:, None]
     angles = np.empty((len(faces), 3))
-    angles[:, 0] = np.arctan2(double_area, ab)
-    angles[:, 1] = np.arctan2(double_area, aa - ab)
+    angles[:, 0] = corner_angle(double_area, ab)
+    angles[:, 1] = corner_angle(double_area, aa - ab)
     angles[:, 2] = np.maximum(np.pi - angles[:, 0] - angles[:, 1], 0.0)
     return normals, double_area, angles
 
