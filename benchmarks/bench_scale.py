@@ -1,7 +1,8 @@
 """Big meshes and many meshes: shadelab against the bare-moderngl floor and its peers.
 
     python benchmarks/bench_scale.py [--quick] [--floor DIR] [--sections whole frames batch]
-                                     [--rounds N] [--json FILE]
+                                     [--rounds N] [--big-rounds N] [--leave-out NAME...]
+                                     [--json FILE]
 
 Sections (each interleaved: every round runs every contender once, in a rotating order, so
 load drift on a shared machine hits all of them alike; medians with min..max spreads, and the
@@ -17,6 +18,10 @@ whole   One whole process, start to PNG written, per mesh (icospheres of 1,280 t
         peak RSS (the child's own, from wait4) per run; shadelab's ratios to the .npy floor are
         paired by round. Then the per-phase breakdown of one instrumented shadelab process
         per mesh and round (benchmarks/scale_phases.py) and the floor's own phase marks.
+        Meshes above 4M faces run --big-rounds rounds (3 by default, as the issue's table);
+        from 5 rounds on, each paired ratio also gets a 95 % bootstrap interval for its
+        median (app/bench/uncertainty.py). --leave-out floor-trimesh (12 s a run at 5.2M
+        faces), pyrender or pyvista shortens a run that asks only about the .npy floor.
 frames  Per frame, in one process and one context: every shading method against the floor's
         own renderer on the same mesh, size and light (benchmarks/scale_frames.py); ratios
         are paired frame by frame.
@@ -52,11 +57,14 @@ from scale_setup import (
 )
 from timing import machine_line
 
+from app.bench.uncertainty import median_interval
+
 HERE = Path(__file__).resolve().parent
 FULL_MESHES = ["ico3", "ico5", "ico7", "ico8", "ico9"]
 QUICK_MESHES = ["ico3", "ico5", "ico7"]
 FRAME_MESHES, QUICK_FRAME_MESHES = ["ico5", "ico7", "ico8"], ["ico5", "ico7"]
-BIG_FACES = 4_000_000  # meshes above this get at most 3 rounds (the issue's table did too)
+BIG_FACES = 4_000_000  # meshes above this get --big-rounds (3: the issue's table did too)
+LEAVE_OUT = {"floor-trimesh": "floor trimesh", "pyrender": "pyrender", "pyvista": "pyvista"}
 
 
 def load() -> str:
@@ -101,6 +109,17 @@ def spread(values) -> str:
     return f"{statistics.median(values):.3g} ({min(values):.3g}..{max(values):.3g})"
 
 
+def ratio_line(ratios) -> str:
+    """The median of per-round ratios with its spread, and from 5 rounds on a 95 % bootstrap
+    interval for the median (each round one cluster: its ratio is one paired draw)."""
+    ratios = list(ratios)
+    text = spread(ratios) + "x"
+    if len(ratios) >= 5:
+        interval = median_interval([[r] for r in ratios])
+        text += f", 95 % interval {interval.low:.3g}..{interval.high:.3g}"
+    return text
+
+
 def has_module(python: str, module: str) -> bool:
     return subprocess.run([python, "-c", f"import {module}"], capture_output=True).returncode == 0
 
@@ -134,7 +153,8 @@ def whole_contenders(mesh: str, floor: Path | None, peer_python: str, work: Path
     return contenders
 
 
-def whole_section(meshes, rounds, floor, peer_python, work, results, before) -> None:
+def whole_section(meshes, rounds, floor, peer_python, work, results, before,
+                  big_rounds=3, leave_out=()) -> None:
     print(f"\n## Whole process, start to PNG written ({load()})")
     if floor is None:
         print("(no floor found: floor rows left out; shadelab renders its fitted scene)")
@@ -144,8 +164,10 @@ def whole_section(meshes, rounds, floor, peer_python, work, results, before) -> 
     runs: dict[str, dict[str, list[dict]]] = {}
     for mesh in meshes:
         contenders = whole_contenders(mesh, floor, peer_python, work, before)
+        for key in leave_out:
+            contenders.pop(LEAVE_OUT[key], None)
         runs[mesh] = {name: [] for name in contenders}
-        mesh_rounds = min(rounds, 3) if mesh_meta(mesh)["faces"] > BIG_FACES else rounds
+        mesh_rounds = big_rounds if mesh_meta(mesh)["faces"] > BIG_FACES else rounds
         if mesh == meshes[0]:  # untimed: every contender's byte code cached, files read once
             for cmd in contenders.values():
                 cmd, code = cmd if isinstance(cmd, tuple) else (cmd, REPO)
@@ -179,15 +201,15 @@ def whole_section(meshes, rounds, floor, peer_python, work, results, before) -> 
             for mesh, by_name in runs.items():
                 pairs = list(zip(by_name[variant], by_name["floor .npy"], strict=False))
                 print(f"  {variant:16} {mesh_meta(mesh)['faces']:>10,} faces: time "
-                      f"{spread(a['wall'] / b['wall'] for a, b in pairs)}x, memory "
-                      f"{spread(a['rss'] / b['rss'] for a, b in pairs)}x")
+                      f"{ratio_line(a['wall'] / b['wall'] for a, b in pairs)}; memory "
+                      f"{ratio_line(a['rss'] / b['rss'] for a, b in pairs)}")
     if "shadelab before" in names:
         print("\nshadelab / shadelab before, paired by round: time, peak memory")
         for mesh, by_name in runs.items():
             pairs = list(zip(by_name["shadelab"], by_name["shadelab before"], strict=False))
             print(f"  {mesh_meta(mesh)['faces']:>10,} faces: time "
-                  f"{spread(a['wall'] / b['wall'] for a, b in pairs)}x, memory "
-                  f"{spread(a['rss'] / b['rss'] for a, b in pairs)}x")
+                  f"{ratio_line(a['wall'] / b['wall'] for a, b in pairs)}; memory "
+                  f"{ratio_line(a['rss'] / b['rss'] for a, b in pairs)}")
     phases_table(runs, floor)
 
 
@@ -326,6 +348,10 @@ def main() -> int:
                         choices=["whole", "frames", "batch"])
     parser.add_argument("--meshes", nargs="+", default=None, help="override the mesh list")
     parser.add_argument("--rounds", type=int, default=None)
+    parser.add_argument("--big-rounds", type=int, default=3,
+                        help="rounds for meshes above 4M faces (default 3)")
+    parser.add_argument("--leave-out", nargs="+", default=[], choices=sorted(LEAVE_OUT),
+                        help="whole-process contenders not to run")
     parser.add_argument("--peer-python", default=sys.executable,
                         help="the Python that has pyrender / pyvista (default: this one)")
     parser.add_argument("--json", default=None, help="write every raw number here")
@@ -340,7 +366,8 @@ def main() -> int:
     print("# bench_scale" + (" --quick" if args.quick else ""))
     print(machine_line())
     print(f"floor: {floor or 'not found (' + str(args.floor or 'default') + ')'}; "
-          f"meshes in {mesh_dir()}; {rounds} rounds; {load()}")
+          f"meshes in {mesh_dir()}; {rounds} rounds ({args.big_rounds} above 4M faces); "
+          f"{load()}")
     results: dict = {"machine": machine_line()}
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
@@ -351,7 +378,8 @@ def main() -> int:
         os.environ["PYTHONPYCACHEPREFIX"] = str(work / "pycache")
         if "whole" in args.sections:
             ensure_meshes(meshes, floor)
-            whole_section(meshes, rounds, floor, args.peer_python, work, results, before)
+            whole_section(meshes, rounds, floor, args.peer_python, work, results, before,
+                          args.big_rounds, args.leave_out)
         if "frames" in args.sections:
             frame_meshes = [m for m in (QUICK_FRAME_MESHES if args.quick else FRAME_MESHES)]
             ensure_meshes(frame_meshes, floor)

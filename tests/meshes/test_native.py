@@ -21,6 +21,7 @@ from app.meshes import load_mesh, mesh_from_arrays, orientation, topology, with_
 from app.meshes import normals as normals_module
 from app.meshes.mesh_data import ZERO_AREA_SINE, _nonzero_area
 from app.meshes.orientation import VolumeSum
+from app.meshes.vertex_order import first_use_order
 from tests.meshes.test_fast_paths import CREASES, MESHES, _hard_geometry, _shuffled, _welded
 
 NEVER = 1 << 62  # MIN_FACES that keeps every mesh on the NumPy code
@@ -49,14 +50,21 @@ def test_the_library_is_built_where_there_is_a_compiler():
     assert kernels.loaded() is not None, "a compiler is here, yet the library did not build"
 
 
+@pytest.mark.parametrize("numbering", ["shuffled", "first use"])
 @pytest.mark.parametrize("threads, chunk", [(2, 1 << 17), (2, 1), (3, 2048), (16, 1000)])
-def test_the_thread_count_and_the_chunk_change_nothing(native, monkeypatch, threads, chunk):
+def test_the_thread_count_and_the_chunk_change_nothing(native, monkeypatch, threads, chunk,
+                                                       numbering):
     """Threads split faces, pairs and vertex ranges; the sums into a vertex stay in corner
     order whatever the split, and the volume is summed in fixed blocks of faces, so every
-    result is the one-thread result bit for bit."""
+    result is the one-thread result bit for bit. Numbered in first use, each chunk's faces
+    use a narrow range of vertices, which the threads split between them; shuffled, every
+    chunk spans nearly all of them."""
     # 9,216 faces: nine chunks of 1,024 (a chunk is rounded up to whole volume blocks)
     positions, faces, vertex_count = _welded(
         *_shuffled("builtin:torus?sections=96&tube_sections=48", 5))
+    if numbering == "first use":
+        order, faces = first_use_order(faces, vertex_count)
+        positions = positions[order]
     one = native.with_threads(1)
     many = native.with_threads(threads)
     for passes, chunk_size in ((one, kernels.CHUNK), (many, chunk)):  # and hard geometry
