@@ -333,6 +333,34 @@ def test_ply_any_layout_and_byte_order_gives_the_same_mesh(tmp_path, fmt):
     np.testing.assert_array_equal(part.normals, [[0, 0, 1]] * 8)
 
 
+@pytest.mark.parametrize("fmt", ["binary_little_endian", "binary_big_endian"])
+@pytest.mark.parametrize("props", [
+    [("float", "x"), ("float", "y"), ("float", "z")],  # side by side: one (N, 3) copy
+    [("float", "x"), ("float", "y"), ("float", "z"), ("float", "nx"), ("float", "ny"),
+     ("float", "nz"), ("uchar", "red")],  # normals side by side too, a byte after them
+    [("double", "x"), ("double", "y"), ("double", "z")],
+    [("float", "z"), ("float", "y"), ("float", "x")],  # in another order: column by column
+    [("float", "x"), ("uchar", "flag"), ("float", "y"), ("float", "z")],  # not adjacent
+    [("float", "x"), ("double", "y"), ("float", "z")]],  # not of one type
+    ids=["xyz", "xyz+normals", "doubles", "zyx", "gap", "mixed types"])
+def test_ply_positions_and_normals_whatever_the_record_layout(tmp_path, fmt, props):
+    """The vertex columns come out the same whether the reader copies x, y, z as one block
+    of records or column by column."""
+    rng = np.random.default_rng(len(props))
+    names = [name for _, name in props]
+    vertices = [tuple(float(np.float32(v)) if kind != "uchar" else 7 for (kind, _), v in
+                      zip(props, rng.uniform(-2, 2, len(props)), strict=True))
+                for _ in range(40)]
+    faces = [([i, i + 1, i + 2],) for i in range(0, 38)]
+    data = ply_bytes(fmt, props, vertices, ["list uchar int vertex_indices"], faces)
+    (part,) = read_mesh_file(write(tmp_path, f"{fmt}.ply", data)).parts
+    column = {name: [row[names.index(name)] for row in vertices] for name in names}
+    np.testing.assert_array_equal(part.positions, np.array([column[a] for a in "xyz"]).T)
+    if "nx" in names:
+        np.testing.assert_array_equal(part.normals,
+                                      np.array([column[a] for a in ("nx", "ny", "nz")]).T)
+
+
 def test_ply_uniform_triangles_and_mixed_list_lengths(tmp_path):
     rows = [(*v,) for v in CUBE_V]
     props = [("float", "x"), ("float", "y"), ("float", "z")]

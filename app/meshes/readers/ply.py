@@ -310,7 +310,8 @@ def _as_columns(element: Element, rows: np.ndarray, lengths) -> dict:
         else:
             length = int(lengths[list_index])
             list_index += 1
-            columns[prop.name] = (np.full(len(rows), length, dtype=np.int64),
+            # one length for every row: a read-only view of it, not an array of 5M copies
+            columns[prop.name] = (np.broadcast_to(np.int64(length), (len(rows),)),
                                   _flat(values) if length else np.zeros(0, values.dtype))
     return columns
 
@@ -441,9 +442,32 @@ def _columns(element: dict, names: tuple[str, str, str], where: str):
     if not all(name in element and not isinstance(element[name], tuple) for name in names):
         return None
     columns = np.empty((element["_count"], 3))
+    rows = _adjacent_fields([element[name] for name in names])
+    if rows is not None:  # x, y, z side by side in each record: one copy of (N, 3)
+        np.copyto(columns, rows)
+        return columns
     for axis, name in enumerate(names):  # converted as they are copied: one pass, no stack
         columns[:, axis] = element[name]
     return columns
+
+
+def _adjacent_fields(fields: list[np.ndarray]) -> np.ndarray | None:
+    """The fields as one (N, k) view where they are consecutive fields of one type in the
+    same records (x, y, z of a vertex), else None: its copy converts twice as fast as k
+    strided columns (9 against 19 ms for 2.6M float32 vertices)."""
+    first = fields[0]
+    size = first.dtype.itemsize
+    same = all(f.dtype == first.dtype and f.strides == first.strides and len(f) == len(first)
+               for f in fields)
+    if not same or first.ndim != 1 or len(first) == 0:
+        return None
+    start = first.__array_interface__["data"][0]
+    if any(f.__array_interface__["data"][0] != start + i * size for i, f in enumerate(fields)):
+        return None
+    if first.strides[0] < len(fields) * size:  # the records must hold all k side by side
+        return None
+    return np.lib.stride_tricks.as_strided(first, shape=(len(first), len(fields)),
+                                           strides=(first.strides[0], size), writeable=False)
 
 
 def _face_lists(face: dict):
@@ -464,7 +488,7 @@ def _triangles(positions: np.ndarray, counts: np.ndarray, flat: np.ndarray) -> n
         flat = flat.astype(np.int64)
     else:  # native byte order; the triangulation narrows them to int32 once range-checked
         flat = flat.astype(flat.dtype.newbyteorder("="), copy=False)
-    if len(counts) and (counts == counts[0]).all():
+    if len(counts) and (counts.strides == (0,) or (counts == counts[0]).all()):
         return triangulate_faces(positions, flat.reshape(len(counts), int(counts[0])))
     bounds = np.cumsum(counts)
     return triangulate_faces(positions, np.split(flat, bounds[:-1]))
