@@ -18,10 +18,11 @@ whole   One whole process, start to PNG written, per mesh (icospheres of 1,280 t
         peak RSS (the child's own, from wait4) per run; shadelab's ratios to the .npy floor are
         paired by round. Then the per-phase breakdown of one instrumented shadelab process
         per mesh and round (benchmarks/scale_phases.py) and the floor's own phase marks.
-        Meshes above 4M faces run --big-rounds rounds (3 by default, as the issue's table);
-        from 5 rounds on, each paired ratio also gets a 95 % bootstrap interval for its
-        median (app/bench/uncertainty.py). --leave-out floor-trimesh (12 s a run at 5.2M
-        faces), pyrender or pyvista shortens a run that asks only about the .npy floor.
+        Meshes above 4M faces run --big-rounds rounds (by default --rounds, at most 3: a
+        round there takes about 15 s with every contender); from 5 rounds on, each paired
+        ratio also gets a 95 % bootstrap interval for its median (app/bench/uncertainty.py).
+        --leave-out floor-trimesh (9-12 s a run at 5.2M faces), pyrender or pyvista shortens
+        a run that asks only about the .npy floor.
 frames  Per frame, in one process and one context: every shading method against the floor's
         own renderer on the same mesh, size and light (benchmarks/scale_frames.py); ratios
         are paired frame by frame.
@@ -63,7 +64,7 @@ HERE = Path(__file__).resolve().parent
 FULL_MESHES = ["ico3", "ico5", "ico7", "ico8", "ico9"]
 QUICK_MESHES = ["ico3", "ico5", "ico7"]
 FRAME_MESHES, QUICK_FRAME_MESHES = ["ico5", "ico7", "ico8"], ["ico5", "ico7"]
-BIG_FACES = 4_000_000  # meshes above this get --big-rounds (3: the table did too)
+BIG_FACES = 4_000_000  # meshes above this get --big-rounds (at most 3 unless told)
 LEAVE_OUT = {"floor-trimesh": "floor trimesh", "pyrender": "pyrender", "pyvista": "pyvista"}
 
 
@@ -348,8 +349,8 @@ def main() -> int:
                         choices=["whole", "frames", "batch"])
     parser.add_argument("--meshes", nargs="+", default=None, help="override the mesh list")
     parser.add_argument("--rounds", type=int, default=None)
-    parser.add_argument("--big-rounds", type=int, default=3,
-                        help="rounds for meshes above 4M faces (default 3)")
+    parser.add_argument("--big-rounds", type=int, default=None,
+                        help="rounds for meshes above 4M faces (default: --rounds, at most 3)")
     parser.add_argument("--leave-out", nargs="+", default=[], choices=sorted(LEAVE_OUT),
                         help="whole-process contenders not to run")
     parser.add_argument("--peer-python", default=sys.executable,
@@ -363,10 +364,11 @@ def main() -> int:
     before = Path(args.before).resolve() if args.before else None
     meshes = args.meshes or (QUICK_MESHES if args.quick else FULL_MESHES)
     rounds = args.rounds or (2 if args.quick else 5)
+    big_rounds = args.big_rounds or min(rounds, 3)
     print("# bench_scale" + (" --quick" if args.quick else ""))
     print(machine_line())
     print(f"floor: {floor or 'not found (' + str(args.floor or 'default') + ')'}; "
-          f"meshes in {mesh_dir()}; {rounds} rounds ({args.big_rounds} above 4M faces); "
+          f"meshes in {mesh_dir()}; {rounds} rounds ({big_rounds} above 4M faces); "
           f"{load()}")
     results: dict = {"machine": machine_line()}
     with tempfile.TemporaryDirectory() as tmp:
@@ -379,7 +381,7 @@ def main() -> int:
         if "whole" in args.sections:
             ensure_meshes(meshes, floor)
             whole_section(meshes, rounds, floor, args.peer_python, work, results, before,
-                          args.big_rounds, args.leave_out)
+                          big_rounds, args.leave_out)
         if "frames" in args.sections:
             frame_meshes = [m for m in (QUICK_FRAME_MESHES if args.quick else FRAME_MESHES)]
             ensure_meshes(frame_meshes, floor)

@@ -100,8 +100,7 @@ static const double ATAN_Q[5] = {2.485846490142306297962e1, 1.650270098316988542
 #define MOREBITS 6.123233995736765886130e-17 /* pi / 2 - (the double nearest pi / 2) */
 
 /* atan(t) for 0 <= t <= 1, as normals._atan_unit: above 0.66 through atan((t - 1) / (1 + t)),
-   written without branches (which way they go is unpredictable: many meshes' angles straddle
-   the split). */
+   the choice made with a 0/1 factor, as NumPy's whole-array code makes it. */
 static inline double atan_unit(double t) {
     double k = t > 0.66 ? 1.0 : 0.0;
     double u = (t - k) / (1.0 + k * t);  /* t itself where k = 0 */
