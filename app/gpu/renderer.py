@@ -106,9 +106,11 @@ class Renderer:
         key = id(layout)
         if key not in self._buffers:
             # np.ascontiguousarray gives the buffer protocol moderngl reads directly: no
-            # tobytes() copy of a layout that can be hundreds of megabytes
+            # tobytes() copy of a layout that can be hundreds of megabytes. The shared
+            # layout hands its host copy over: the driver keeps its own (app/layout/shared.py)
+            take = getattr(layout, "take_interleaved", layout.interleaved)
             self._buffers[key] = _MeshBuffers(
-                self.ctx.buffer(layout.interleaved()),
+                self.ctx.buffer(take()),
                 self.ctx.buffer(np.ascontiguousarray(layout.indices, np.uint32)),
                 layout.face_count)
             self._layouts[key] = layout

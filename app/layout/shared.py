@@ -8,8 +8,6 @@ order, so gl_PrimitiveID is the prepared triangle index in both layouts (docs/bu
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from app.layout.build import VERTEX_ATTRIBUTES, BufferArrays
@@ -25,21 +23,82 @@ NORMAL_MARGIN = 1e-3
 BLOCK = 1 << 16  # triangles per block of the check: its temporaries stay small
 
 
-@dataclass(frozen=True)
 class SharedLayout(BufferArrays):
-    position: np.ndarray  # (V, 3) float32, model space (recentred)
-    normal: np.ndarray  # (V, 3) float32, smooth unit normal
-    indices: np.ndarray  # (F, 3) uint32, the prepared triangles as they are
-    color: np.ndarray | None = None  # (V, 3) float32 per-vertex kd, or None (no colours)
-    # (V, components) float32: the attributes interleaved, the fields above views of it, so
-    # the VBO is uploaded from it with no copy (None: interleaved() stacks the fields)
-    buffer: np.ndarray | None = field(default=None, repr=False, compare=False)
+    """The mesh's vertices as float32, interleaved in one (V, components) buffer that the
+    fields `position`, `normal` and `color` (None without colours) are views of, and its
+    triangles `indices` (F, 3) uint32.
+
+    The buffer is made with the layout and kept until the GPU upload takes it
+    (take_interleaved): the driver then holds its own copy, and the 63 MB of a 5.2M-face
+    mesh are free for what the first frame allocates
+    (docs/scale.md#the-host-copy-handed-to-the-upload). Whoever reads the fields later (the
+    reference renderer, the error map) gets them made again from the mesh, the same bits."""
 
     kinds = VERTEX_ATTRIBUTES
     has_face_slot = False
 
+    def __init__(self, mesh: MeshWithNormals, indices: np.ndarray):
+        self._mesh = mesh
+        self.indices = indices  # (F, 3) uint32, the prepared triangles as they are
+        self._held = [a for a in VERTEX_ATTRIBUTES if self._sources()[a[0]] is not None]
+        self._buffer: np.ndarray | None = None
+
+    def _sources(self) -> dict:
+        mesh = self._mesh
+        return {"in_position": mesh.positions, "in_normal": mesh.normals,
+                "in_color": getattr(mesh, "colors", None)}
+
+    @property
+    def attributes(self) -> tuple:
+        return tuple(self._held)
+
+    @property
+    def vertex_count(self) -> int:
+        return len(self._mesh.positions)
+
     def interleaved(self) -> np.ndarray:
-        return super().interleaved() if self.buffer is None else self.buffer
+        if self._buffer is None:
+            self._buffer = self._interleave()
+        return self._buffer
+
+    def take_interleaved(self) -> np.ndarray:
+        """The buffer, no longer kept here: for the upload, whose driver copies it."""
+        buffer, self._buffer = self.interleaved(), None
+        return buffer
+
+    @property
+    def position(self) -> np.ndarray:
+        return self._view("in_position")
+
+    @property
+    def normal(self) -> np.ndarray:
+        return self._view("in_normal")
+
+    @property
+    def color(self) -> np.ndarray | None:
+        return self._view("in_color")
+
+    def _view(self, name: str) -> np.ndarray | None:
+        column = 0
+        for held, components, _ in self._held:
+            if held == name:
+                return self.interleaved()[:, column:column + components]
+            column += components
+        return None
+
+    def _interleave(self) -> np.ndarray:
+        sources = self._sources()
+        buffer = np.empty((self.vertex_count, sum(n for _, n, _ in self._held)),
+                          dtype=np.float32)
+        native = passes(self.vertex_count)
+        column = 0
+        for name, components, _ in self._held:
+            if native is not None and components == 3:  # the same rounding, on the cores
+                native.interleave(sources[name], buffer, column)
+            else:  # rounds float64 to nearest float32, as astype does
+                buffer[:, column:column + components] = sources[name]
+            column += components
+        return buffer
 
 
 def build_shared_layout(mesh: MeshWithNormals) -> SharedLayout:
@@ -50,25 +109,14 @@ def build_shared_layout(mesh: MeshWithNormals) -> SharedLayout:
 
         raise ShadelabError(f"too large for 32-bit indices: {len(mesh.positions)} vertices, "
                             f"{len(mesh.faces)} faces", mesh.source.name)
-    colors = getattr(mesh, "colors", None)
-    sources = {"in_position": mesh.positions, "in_normal": mesh.normals, "in_color": colors}
-    held = [a for a in VERTEX_ATTRIBUTES if sources[a[0]] is not None]  # colours if it has them
-    buffer = np.empty((len(mesh.positions), sum(n for _, n, _ in held)), dtype=np.float32)
-    views, column = {}, 0
-    native = passes(len(mesh.positions))
-    for name, components, _ in held:
-        view = views[name.removeprefix("in_")] = buffer[:, column:column + components]
-        if native is not None and components == 3:  # the same rounding, on the cores
-            native.interleave(sources[name], buffer, column)
-        else:
-            view[...] = sources[name]  # rounds float64 to nearest float32, as astype does
-        column += components
     faces = mesh.faces
     if faces.dtype == np.int32 and faces.flags.c_contiguous:  # non-negative: same bits
         indices = faces.view(np.uint32)
     else:
         indices = faces.astype(np.uint32)
-    return SharedLayout(**views, indices=indices, buffer=buffer)
+    layout = SharedLayout(mesh, indices)
+    layout.interleaved()  # made now: the preparation's cost, not the first frame's
+    return layout
 
 
 def normals_never_vanish(layout: SharedLayout) -> bool:

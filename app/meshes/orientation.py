@@ -9,28 +9,18 @@ winding = "outward" (the default) it is drawn reversed instead (docs/model.md#wi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from app.meshes.normals import triangle_vector_blocks, triangle_vectors
-from app.meshes.topology import edge_pairs
+from app.meshes.topology import EdgePairing, edge_pairing
 from app.native import passes
 
 
-@dataclass(frozen=True)
-class Orientation:
-    watertight: bool  # every edge shared by exactly two faces
-    closed: bool  # watertight and consistently wound: encloses a volume
-    pairs: tuple  # edge_pairs's (first, second) of the faces as given
-
-
-def orientation(welded_positions: np.ndarray, welded_faces: np.ndarray) -> Orientation:
-    """The faces' topology: watertight, closed, and the edge pairs (handed on to crease
-    grouping). The volume of a closed mesh is summed by VolumeSum."""
-    first, second, watertight = edge_pairs(welded_faces, len(welded_positions))
-    closed = bool(watertight and 2 * len(first) == welded_faces.size)
-    return Orientation(bool(watertight), closed, (first, second))
+def orientation(welded_positions: np.ndarray, welded_faces: np.ndarray) -> EdgePairing:
+    """The faces' topology: the edge pairing, which says whether they are watertight and
+    closed, handed on to crease grouping. The volume of a closed mesh is summed by
+    VolumeSum."""
+    return edge_pairing(welded_faces, len(welded_positions))
 
 
 class VolumeSum:

@@ -68,6 +68,35 @@ def _hashes_repeat(hashed: np.ndarray) -> bool:
     return bool((hashed[1:] == hashed[:-1]).any())
 
 
+class EdgePairing:
+    """The directed edges paired as edge_pairs pairs them, in the form crease grouping takes.
+    Big meshes (the compiled passes) get the rotation about each vertex across the pairs
+    (see _rotation) written by the pairing itself, with no pair arrays: a 5.2M-face mesh's
+    preparation then peaks 63 MB lower, and every MB first touched costs about a millisecond
+    on a virtual machine (docs/scale.md#the-rotation-written-by-the-pairing). Smaller ones get
+    edge_pairs' (first, second). Crease grouping consumes it: the rotation is tested in place.
+    """
+
+    __slots__ = ("count", "watertight", "closed", "first", "second", "rotation")
+
+    def __init__(self, faces: np.ndarray, count: int, watertight: bool, first=None,
+                 second=None, rotation=None):
+        self.count = count  # pairs
+        self.watertight = bool(watertight)  # every edge shared by exactly two faces
+        # and each in opposite directions: the faces enclose a volume
+        self.closed = self.watertight and 2 * count == faces.size
+        self.first, self.second, self.rotation = first, second, rotation
+
+
+def edge_pairing(faces: np.ndarray, vertex_count: int) -> EdgePairing:
+    native = passes(len(faces))
+    if native is not None:
+        rotation, count, watertight = native.edge_rotation(faces, vertex_count)
+        return EdgePairing(faces, count, watertight, rotation=rotation)
+    first, second, watertight = edge_pairs(faces, vertex_count)
+    return EdgePairing(faces, len(first), watertight, first, second)
+
+
 def edge_pairs(faces: np.ndarray, vertex_count: int):
     """Directed edges grouped by undirected edge.
 
@@ -217,28 +246,30 @@ def _resort_collisions(order, backward, sorted_high, same, differ) -> None:
         values[members] = values[resorted]
 
 
-def crease_groups(faces, face_normals, crease_angle, vertex_count, pairs=None):
+def crease_groups(faces, face_normals, crease_angle, vertex_count, pairing=None):
     """(group id per corner, group count, watertight, welded vertex of each group).
 
     Group v < vertex_count is (the first fan of) welded vertex v; fans split off by creases
     follow as groups vertex_count, vertex_count + 1, ... With crease_angle 180 (never split)
-    the groups are exactly the welded vertices. `pairs`: edge_pairs(faces, vertex_count),
-    where the caller has it already.
+    the groups are exactly the welded vertices. `pairing`: edge_pairing(faces, vertex_count),
+    where the caller has it already (it is consumed).
     """
     native = passes(len(faces))
-    if native is not None:  # its fan pass makes the chord test itself
-        first, second, watertight = pairs or edge_pairs(faces, vertex_count)
-    else:
-        first, second, watertight = smooth_edge_pairs(faces, face_normals, crease_angle,
-                                                      vertex_count, pairs)
+    if pairing is None or (native is None and pairing.first is None):  # NumPy needs pairs
+        pairing = edge_pairing(faces, vertex_count)
+    watertight = pairing.watertight
+    if native is None:
+        first, second, _ = smooth_edge_pairs(faces, face_normals, crease_angle, vertex_count,
+                                             (pairing.first, pairing.second, watertight))
     corner_vertex = faces.ravel()
     unsplit = corner_vertex, vertex_count, watertight, np.arange(vertex_count)
     if crease_angle >= 180.0:
         return unsplit
     if native is not None:  # the chord test, the rotation and the walk as one compiled pass
         successor, valence, several, split = native.fans(
-            faces, vertex_count, first, second, face_normals, _chord_limit_squared(crease_angle),
-            WALK_LIMIT)
+            faces, vertex_count, pairing.first, pairing.second, face_normals,
+            _chord_limit_squared(crease_angle), WALK_LIMIT, pairing.rotation)
+        pairing.rotation = None  # tested in place: it is the fans' successor now
     else:
         # Across edge `first` (a->b) the corner at a continues as the corner at a in the
         # other face, next(second); likewise the corner at b, next(first), continues as

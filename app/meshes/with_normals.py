@@ -83,8 +83,8 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     else:
         welded_positions = np.take(mesh.positions, welded_first, axis=0)
         welded_faces = np.take(welded_id, mesh.faces).astype(INDEX_TYPE)
-    oriented = orientation(welded_positions, welded_faces)
-    pairs = (*oriented.pairs, oriented.watertight)
+    pairing = orientation(welded_positions, welded_faces)  # handed on to crease grouping
+    closed, watertight = pairing.closed, pairing.watertight
     mesh_faces = mesh.faces
 
     file_unit = file_valid = None
@@ -100,13 +100,13 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     # every vertex made below is a copy of a welded position, and every welded position is
     # used: this box is the finished mesh's too (one pass over the positions, not two)
     center = box_center(welded_positions)
-    if oriented.closed and adopt_file:
+    if closed and adopt_file:
         volume = signed_volume(welded_positions, welded_faces, center)
-    elif oriented.closed:  # the normals' face pass sums the volume too: no pass of its own
+    elif closed:  # the normals' face pass sums the volume too: no pass of its own
         summed_volume = VolumeSum(welded_positions, center)
         sums = vertex_sums(welded_positions, welded_faces, weighting, summed_volume)
         volume = summed_volume.value
-    reverse = winding == "outward" and oriented.closed and volume < 0
+    reverse = winding == "outward" and closed and volume < 0
     if reverse:
         warnings.append(f"closed and wound inwards (signed volume {volume:.3g}):"
                         " drawn with its winding reversed")
@@ -115,11 +115,10 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
             file_unit = -file_unit  # they pointed inwards with the faces: outwards now
         mesh_faces = reversed_winding(mesh_faces)
         welded_faces = reversed_winding(welded_faces)
-        pairs = None  # the directed edges changed: crease grouping finds them again
+        pairing = None  # the directed edges changed: crease grouping pairs them again
         sums = None  # and the normals are summed again over the reversed faces
 
     if adopt_file:
-        watertight = oriented.watertight
         vertex_id, vertex_first = weld_rows(np.hstack([mesh.positions, file_unit]))
         positions = mesh.positions[vertex_first]
         vertex_normals = file_unit[vertex_first]
@@ -131,7 +130,7 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
         face_normals, vertex_summed, vertex_total = sums
         del sums
         group, group_count, watertight, group_vertex = crease_groups(
-            welded_faces, face_normals, crease_angle, len(welded_first), pairs)
+            welded_faces, face_normals, crease_angle, len(welded_first), pairing)
         group_normal, cancelled = group_normals(
             group, group_count, welded_positions, welded_faces, weighting, face_normals,
             vertex_summed, vertex_total)
@@ -160,7 +159,7 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
     recentred = positions - center if native is None else native.recentred(positions, center)
     return MeshWithNormals(recentred, vertex_normals, faces, center, source,
                            len(welded_first), int(splits), bool(watertight), mesh.origin(),
-                           tuple(warnings), colors=colors, closed=oriented.closed,
+                           tuple(warnings), colors=colors, closed=closed,
                            signed_volume=volume,
                            winding_reversed=reverse, colour_splits=colour_splits)
 

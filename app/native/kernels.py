@@ -25,7 +25,8 @@ _SIGNATURES = {  # (result, arguments); every function's last argument is the th
     "sl_solid_faces": (_I64, [_VOID, _VOID, _I64, _F64, _VOID, _VOID, _INT]),
     "sl_vertex_sums": (None, [_VOID, _VOID, _I64, _I64, _INT, _VOID, _VOID, _VOID, _I64,
                               _VOID, _VOID, _VOID, _INT]),
-    "sl_edge_pairs": (_I64, [_VOID, _I64, _I64, _VOID, _VOID, _VOID, _VOID, _VOID, _INT]),
+    "sl_edge_pairs": (_I64, [_VOID, _I64, _I64, _VOID, _VOID, _VOID, _VOID, _VOID, _VOID,
+                             _INT]),
     "sl_fans": (_I64, [_VOID, _I64, _I64, _VOID, _VOID, _I64, _VOID, _F64, _I64, _VOID, _VOID,
                        _VOID, _VOID, _INT]),
     "sl_normals_never_vanish": (_I32, [_VOID, _I64, _VOID, _I64, _F32, _INT]),
@@ -91,35 +92,50 @@ class Passes:
         """topology.edge_pairs: (first, second, watertight), int32, in order of the smaller
         vertex."""
         faces = _rows(faces, np.int32)
-        edges = faces.size
+        first, second = np.empty(faces.size // 2, np.int32), np.empty(faces.size // 2, np.int32)
+        pairs, watertight = self._paired(faces, vertex_count, _at(first), _at(second), None)
+        # views, not copies: a closed mesh pairs every edge, so they are the whole arrays
+        return first[:pairs], second[:pairs], watertight
+
+    def edge_rotation(self, faces, vertex_count):
+        """topology._rotation of edge_pairs' pairs, written by the pairing itself, so that no
+        pair arrays are made: (successor int32 (3F,), pair count, watertight)."""
+        faces = _rows(faces, np.int32)
+        successor = np.empty(faces.size, dtype=np.int32)
+        pairs, watertight = self._paired(faces, vertex_count, None, None, _at(successor))
+        return successor, pairs, watertight
+
+    def _paired(self, faces, vertex_count, first, second, successor) -> tuple[int, bool]:
         counts = np.empty(self.threads * (vertex_count + 1), dtype=np.int32)
-        bucket = np.empty(edges, dtype=np.int64)
-        first, second = np.empty(edges // 2, np.int32), np.empty(edges // 2, np.int32)
+        bucket = np.empty(faces.size, dtype=np.int64)
         watertight = ctypes.c_int32(0)
         pairs = self.sl_edge_pairs(_at(faces), len(faces), vertex_count, _at(counts),
-                                   _at(bucket), _at(first), _at(second),
+                                   _at(bucket), first, second, successor,
                                    ctypes.byref(watertight), self.threads)
-        del counts, bucket
-        # views, not copies: a closed mesh pairs every edge, so they are the whole arrays
-        return first[:pairs], second[:pairs], bool(watertight.value)
+        return int(pairs), bool(watertight.value)
 
     def fans(self, faces, vertex_count, first, second, face_normals, limit_squared,
-             walk_limit):
+             walk_limit, rotation=None):
         """topology's rotation, corner counts and one-fan walk: (successor int32 (3F,),
         valence intp (V,), several bool (V,), how many are several). limit_squared < 0 joins
-        every pair."""
+        every pair. With `rotation` (edge_rotation's successor; first and second None) the
+        chord test is made on it in place, and it is the successor returned."""
         faces = _rows(faces, np.int32)
-        first = np.ascontiguousarray(first, dtype=np.int32)
-        second = np.ascontiguousarray(second, dtype=np.int32)
         rows = _rows(face_normals, np.float64)
-        successor = np.empty(faces.size, dtype=np.int32)
+        if rotation is None:
+            first = np.ascontiguousarray(first, dtype=np.int32)
+            second = np.ascontiguousarray(second, dtype=np.int32)
+            successor = np.empty(faces.size, dtype=np.int32)
+            pair_arrays = _at(first), _at(second), len(first)
+        else:
+            assert rotation.dtype == np.int32 and rotation.shape == (faces.size,)
+            successor, pair_arrays = rotation, (None, None, 0)
         valence = np.empty(vertex_count, dtype=np.int64)
         several = np.empty(vertex_count, dtype=bool)
         start = np.empty(vertex_count, dtype=np.int32)
-        count = self.sl_fans(_at(faces), len(faces), vertex_count, _at(first), _at(second),
-                             len(first), _at(rows), float(limit_squared), int(walk_limit),
-                             _at(successor), _at(valence), _at(several), _at(start),
-                             self.threads)
+        count = self.sl_fans(_at(faces), len(faces), vertex_count, *pair_arrays, _at(rows),
+                             float(limit_squared), int(walk_limit), _at(successor),
+                             _at(valence), _at(several), _at(start), self.threads)
         return successor, valence.astype(np.intp, copy=False), several, int(count)
 
     def unit_sums(self, summed, total, cancel):

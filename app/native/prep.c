@@ -271,7 +271,8 @@ typedef struct {
     int64_t face_count, vertex_count;
     int32_t *counts;  /* (threads, V + 1): thread t's edges per smaller vertex, then offsets */
     int64_t *bucket;
-    int32_t *first, *second;
+    int32_t *first, *second;  /* the pairs; or, where these are NULL, */
+    int32_t *successor;       /* the rotation across them, written in place of pairs */
     int64_t pairs[MAX_THREADS], out[MAX_THREADS];
     int32_t twice[MAX_THREADS];
 } pairs_t;
@@ -334,11 +335,21 @@ static void match_part(void *context, int t, int n) {
             if (j - i == 2 && ((keys[i] >> 31) & 1) != ((keys[i + 1] >> 31) & 1)) {
                 int32_t e1 = (int32_t)(keys[i] & 0x7fffffff);
                 int32_t e2 = (int32_t)(keys[i + 1] & 0x7fffffff);
-                c->first[out + pairs] = e1 < e2 ? e1 : e2;
-                c->second[out + pairs] = e1 < e2 ? e2 : e1;
+                if (c->successor != NULL) {  /* topology._rotation's two writes per pair */
+                    c->successor[e1] = next_corner(e2);
+                    c->successor[e2] = next_corner(e1);
+                } else {
+                    c->first[out + pairs] = e1 < e2 ? e1 : e2;
+                    c->second[out + pairs] = e1 < e2 ? e2 : e1;
+                }
                 pairs++;
-            } else if (j - i != 2) {
-                twice = 0;
+            } else {
+                if (j - i != 2) twice = 0;
+                if (c->successor != NULL)  /* an edge in no pair: its corner joins nothing */
+                    for (int64_t k = i; k < j; k++) {
+                        int32_t e = (int32_t)(keys[k] & 0x7fffffff);
+                        c->successor[e] = e;
+                    }
             }
             i = j;
         }
@@ -355,13 +366,16 @@ static void match_part(void *context, int t, int n) {
    opposite directions as (first, second), first < second, in order of the smaller vertex;
    returns their count, and through watertight whether every undirected edge has exactly two
    directed edges. Scratch: counts (threads * (vertex count + 1)), bucket (3 face_count);
-   first and second hold 3 face_count / 2. */
+   first and second hold 3 face_count / 2. Where first and second are NULL, the pairs are
+   written as the rotation about each vertex instead (successor, 3 face_count: for a pair,
+   each edge's corner continues as the corner after the other's; every other corner is its
+   own successor): the same rotation sl_fans builds from pairs, with no pair arrays. */
 int64_t sl_edge_pairs(const int32_t *faces, int64_t face_count, int64_t vertex_count,
                       int32_t *counts, int64_t *bucket, int32_t *first, int32_t *second,
-                      int32_t *watertight, int threads) {
+                      int32_t *successor, int32_t *watertight, int threads) {
     if (threads < 1) threads = 1;
     if (threads > MAX_THREADS) threads = MAX_THREADS;
-    pairs_t c = {faces, face_count, vertex_count, counts, bucket, first, second,
+    pairs_t c = {faces, face_count, vertex_count, counts, bucket, first, second, successor,
                  {0}, {0}, {0}};
     in_parallel(threads, count_part, &c);
     /* thread t's offset into bucket v: all of v - 1's edges, then the threads before t's */
@@ -379,7 +393,7 @@ int64_t sl_edge_pairs(const int32_t *faces, int64_t face_count, int64_t vertex_c
     int64_t pairs = 0;
     int32_t twice = 1;
     for (int t = 0; t < threads; t++) {  /* the threads' runs of pairs, moved together */
-        if (c.out[t] != pairs) {
+        if (successor == NULL && c.out[t] != pairs) {
             memmove(first + pairs, first + c.out[t], sizeof(int32_t) * (size_t)c.pairs[t]);
             memmove(second + pairs, second + c.out[t], sizeof(int32_t) * (size_t)c.pairs[t]);
         }
@@ -446,6 +460,37 @@ static void joined_part(void *context, int t, int n) {
     }
 }
 
+/* The chord test where the pairing wrote the rotation (sl_edge_pairs with a successor): a
+   joined corner's partner across its edge is the corner before its successor. Each pair is
+   tested by its smaller corner, as joined_part tests it (the same difference of the normals),
+   and a crease makes both corners their own successors. A thread may thus write a corner in
+   another thread's range, but only a corner whose pair that thread leaves alone: it reads
+   the corner (relaxed atomics: either value tells it so) and skips it. */
+static void chord_part(void *context, int t, int n) {
+    fans_t *c = context;
+    int64_t corners = 3 * c->face_count;
+    int64_t hi = part(corners, t + 1, n);
+    for (int64_t k = part(corners, t, n); k < hi; k++) {
+        if (k + AHEAD < hi) {
+            int32_t ahead = __atomic_load_n(c->successor + k + AHEAD, __ATOMIC_RELAXED);
+            __builtin_prefetch(c->normals + 3 * (int64_t)(ahead / 3));
+        }
+        int32_t s = __atomic_load_n(c->successor + k, __ATOMIC_RELAXED);
+        int32_t partner = s % 3 == 0 ? s + 2 : s - 1;
+        if (s == k || partner < k) continue;  /* alone, or the partner's test */
+        const double *na = c->normals + 3 * (k / 3);
+        const double *nb = c->normals + 3 * (int64_t)(partner / 3);
+        double dx = na[0] - nb[0], dy = na[1] - nb[1], dz = na[2] - nb[2];
+        double chord = dx * dx;
+        chord = chord + dy * dy;
+        chord = chord + dz * dz;
+        if (!(chord <= c->limit_squared)) {  /* a crease: joins nothing */
+            __atomic_store_n(c->successor + k, (int32_t)k, __ATOMIC_RELAXED);
+            __atomic_store_n(c->successor + partner, partner, __ATOMIC_RELAXED);
+        }
+    }
+}
+
 static void walk_part(void *context, int t, int n) {
     fans_t *c = context;
     int64_t low = part(c->vertex_count, t, n), high = part(c->vertex_count, t + 1, n);
@@ -493,7 +538,8 @@ static void walk_part(void *context, int t, int n) {
    limit_squared < 0), each vertex's corner count, and which vertices are not one closed
    fan (several[v] = 1: more corners than walk_limit, or the walk from its last corner does
    not return after exactly its corner count). successor: identity where nothing joins.
-   Returns the count of such vertices. Scratch: start (vertex count). */
+   Where first is NULL, successor holds sl_edge_pairs' rotation already and the chord test is
+   made on it in place. Returns the count of such vertices. Scratch: start (vertex count). */
 int64_t sl_fans(const int32_t *faces, int64_t face_count, int64_t vertex_count,
                 const int32_t *first, const int32_t *second, int64_t pair_count,
                 const double *normals, double limit_squared, int64_t walk_limit,
@@ -501,9 +547,13 @@ int64_t sl_fans(const int32_t *faces, int64_t face_count, int64_t vertex_count,
                 int threads) {
     fans_t c = {faces, face_count, vertex_count, first, second, pair_count, normals,
                 limit_squared, walk_limit, successor, valence, several, start, {0}};
-    if (2 * pair_count != 3 * face_count)  /* some corners are in no pair: identity first */
-        in_parallel(threads, rotation_part, &c);
-    in_parallel(threads, joined_part, &c);  /* where every corner is in a pair, it writes all */
+    if (first == NULL) {  /* the pairing's rotation: only the chord test is left */
+        if (limit_squared >= 0) in_parallel(threads, chord_part, &c);
+    } else {
+        if (2 * pair_count != 3 * face_count)  /* corners in no pair: identity first */
+            in_parallel(threads, rotation_part, &c);
+        in_parallel(threads, joined_part, &c);  /* where every corner is paired, all of them */
+    }
     in_parallel(threads, walk_part, &c);
     return summed(c.split);
 }

@@ -46,9 +46,50 @@ def test_a_coloured_mesh_shares_its_colours_too():
     np.testing.assert_array_equal(shared.interleaved()[:, 6:9], shared.color)
 
 
+def test_the_upload_takes_the_host_copy_and_a_later_reader_gets_the_same_bits():
+    """take_interleaved hands the buffer over and keeps none; the counts and attributes do
+    not make it again; the next reader of a field gets it made again from the mesh, equal bit
+    for bit (and kept for the readers after it)."""
+    mesh = sphere_mesh()
+    shared = build_shared_layout(mesh)
+    attributes = shared.attributes
+    uploaded = shared.take_interleaved()
+    assert shared._buffer is None
+    assert (shared.vertex_count, shared.face_count, shared.attributes) == (
+        len(mesh.positions), len(mesh.faces), attributes)
+    assert shared._buffer is None  # none of those made it again
+    again = shared.position
+    assert not np.shares_memory(again, uploaded)
+    np.testing.assert_array_equal(shared.interleaved().view(np.uint32), uploaded.view(np.uint32))
+    assert np.shares_memory(shared.interleaved(), shared.normal)  # made once, then kept
+
+
+def test_a_gl_capture_hands_the_shared_layout_s_copy_to_the_driver(monkeypatch):
+    """The renderer uploads the shared layout through take_interleaved, so that the host copy
+    is free before the first frame; the image is the one drawn from a kept copy."""
+    from app.layout import shared as shared_module
+
+    taken = []
+    original = shared_module.SharedLayout.take_interleaved
+    monkeypatch.setattr(shared_module.SharedLayout, "take_interleaved",
+                        lambda self: taken.append(self) or original(self))
+    from app.prepared import MeshCache, prepare_scene
+
+    scene = api.load("builtin:icosphere?subdivisions=2")
+    image = api.render(prepare_scene(scene, MeshCache()), mode="gouraud", size=(64, 64))
+    assert len(taken) == 1 and taken[0]._buffer is None
+    monkeypatch.setattr(shared_module.SharedLayout, "take_interleaved",
+                        shared_module.SharedLayout.interleaved)  # the copy kept, as before
+    kept = api.render(prepare_scene(scene, MeshCache()), mode="gouraud", size=(64, 64))
+    assert len(taken) == 1
+    np.testing.assert_array_equal(kept.color8, image.color8)
+    np.testing.assert_array_equal(kept.color, image.color)
+
+
 def test_shared_layout_copies_nothing_it_can_share():
-    """The VBO is uploaded from the interleaved array the fields view, and the index buffer
-    from the prepared faces themselves (int32 indices are non-negative: same bits)."""
+    """The VBO is uploaded from the interleaved array the fields view (until the upload takes
+    it), and the index buffer from the prepared faces themselves (int32 indices are
+    non-negative: same bits)."""
     mesh = sphere_mesh()
     shared = build_shared_layout(mesh)
     packed = shared.interleaved()

@@ -11,6 +11,8 @@ meshes of a million faces with room to spare).
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
@@ -76,6 +78,10 @@ def test_the_thread_count_and_the_chunk_change_nothing(native, monkeypatch, thre
         first, second, _ = passes.result[2]
         passes.result.append(passes.fans(faces, vertex_count, first, second,
                                          passes.result[1][0], 0.3, topology.WALK_LIMIT))
+        rotation = passes.edge_rotation(faces, vertex_count)
+        passes.result.append(rotation[1:])
+        passes.result.append(passes.fans(faces, vertex_count, None, None, passes.result[1][0],
+                                         0.3, topology.WALK_LIMIT, rotation[0]))
     for old, new in zip(one.result, many.result, strict=True):
         for old_value, new_value in zip(old, new, strict=True):
             np.testing.assert_array_equal(new_value, old_value)  # the volume's sum too
@@ -145,6 +151,40 @@ def test_edge_pairs(switch, name):
 
 
 @pytest.mark.parametrize("name", MESHES)
+def test_the_pairing_writes_the_rotation_of_its_pairs(switch, name):
+    """edge_rotation: the successor topology._rotation makes of NumPy's pairs, bit for bit,
+    with their count and watertightness (the pairs' own order does not matter to it)."""
+    _, faces, vertex_count = _welded(*MESHES[name]())
+    switch(False)
+    first, second, watertight = topology.edge_pairs(faces, vertex_count)
+    expected = topology._rotation(first, second, faces.size)
+    switch(True)
+    pairing = topology.edge_pairing(faces, vertex_count)
+    assert pairing.first is None and pairing.rotation.dtype == np.int32
+    np.testing.assert_array_equal(pairing.rotation, expected)
+    assert (pairing.count, pairing.watertight) == (len(first), watertight)
+    assert pairing.closed == (watertight and 2 * len(first) == faces.size)
+
+
+@pytest.mark.parametrize("name", MESHES)
+def test_the_fans_are_the_same_from_pairs_or_from_the_rotation(native, name):
+    """The chord test made per corner on the pairing's rotation (in place) gives the fans the
+    test per pair gives, for every crease limit (below 0: every pair joined)."""
+    positions, faces, vertex_count = _welded(*MESHES[name]())
+    face_normals = normals_module.vertex_sums(positions, faces, "angle")[0]
+    first, second, _ = native.edge_pairs(faces, vertex_count)
+    for limit in (-1.0, 0.0, 1e-12, 0.3, 2.0, 4.0):
+        rotation = native.edge_rotation(faces, vertex_count)[0]
+        by_pairs = native.fans(faces, vertex_count, first, second, face_normals, limit,
+                               topology.WALK_LIMIT)
+        by_rotation = native.fans(faces, vertex_count, None, None, face_normals, limit,
+                                  topology.WALK_LIMIT, rotation)
+        assert by_rotation[0] is rotation  # tested where it lies
+        for old, new in zip(by_pairs, by_rotation, strict=True):
+            np.testing.assert_array_equal(new, old)
+
+
+@pytest.mark.parametrize("name", MESHES)
 def test_crease_groups(switch, name):
     positions, faces, vertex_count = _welded(*MESHES[name]())
     face_normals = normals_module.vertex_sums(positions, faces, "angle")[0]
@@ -202,8 +242,8 @@ def test_the_vanish_check_finds_a_vanishing_normal(switch):
     for on in (False, True):
         switch(on)
         verdicts.append(normals_never_vanish(layout))
-        verdicts.append(normals_never_vanish(type(layout)(
-            position=layout.position, normal=normal, indices=layout.indices)))
+        verdicts.append(normals_never_vanish(SimpleNamespace(  # what the check reads
+            normal=normal, indices=layout.indices, face_count=layout.face_count)))
     assert verdicts[2:] == verdicts[:2]
     assert verdicts[1] is False
 
@@ -262,7 +302,8 @@ class TestTheBuild:
 def test_big_meshes_take_the_compiled_passes(switch, monkeypatch):
     """Every pass is called on the render path once the mesh is big enough (here: always)."""
     called = []
-    for name in ("solid_faces", "vertex_sums", "edge_pairs", "fans", "normals_never_vanish"):
+    for name in ("solid_faces", "vertex_sums", "edge_rotation", "fans",
+                 "normals_never_vanish"):
         original = getattr(kernels.Passes, name)
         monkeypatch.setattr(kernels.Passes, name, lambda self, *args, _name=name,
                             _original=original: called.append(_name) or _original(self, *args))
@@ -270,8 +311,8 @@ def test_big_meshes_take_the_compiled_passes(switch, monkeypatch):
     positions, faces = MESHES["uv sphere"]()
     normals_never_vanish(build_shared_layout(with_normals(mesh_from_arrays(positions, faces),
                                                           crease_angle=30.0)))
-    assert sorted(set(called)) == sorted(["solid_faces", "vertex_sums", "edge_pairs", "fans",
-                                          "normals_never_vanish"])
+    assert sorted(set(called)) == sorted(["solid_faces", "vertex_sums", "edge_rotation",
+                                          "fans", "normals_never_vanish"])
 
 
 def test_cancelled_normals_fall_back_the_same(switch):
@@ -356,7 +397,7 @@ def test_the_layout_buffer_is_numpy_s_rounding(switch):
     layouts = []
     for on in (False, True):
         switch(on)
-        layouts.append([build_shared_layout(mesh).buffer])
+        layouts.append([build_shared_layout(mesh).interleaved()])
         for rows in (tiny, half_way):
             buffer = np.zeros((len(rows), 6), np.float32)
             if on:
