@@ -421,6 +421,17 @@ typedef struct {
     int64_t split[MAX_THREADS];
 } fans_t;
 
+/* |n_a - n_b|^2 of the unit normals of corners a's and b's faces, summed x, y, then z (as
+   topology._within_chord sums it). */
+static inline double chord_squared(const double *normals, int32_t a, int32_t b) {
+    const double *na = normals + 3 * (int64_t)(a / 3);
+    const double *nb = normals + 3 * (int64_t)(b / 3);
+    double dx = na[0] - nb[0], dy = na[1] - nb[1], dz = na[2] - nb[2];
+    double chord = dx * dx;
+    chord = chord + dy * dy;
+    return chord + dz * dz;
+}
+
 static void rotation_part(void *context, int t, int n) {
     fans_t *c = context;
     int64_t corners = 3 * c->face_count;
@@ -443,13 +454,7 @@ static void joined_part(void *context, int t, int n) {
         }
         int32_t a = c->first[p], b = c->second[p];
         if (c->limit_squared >= 0) {  /* the chord test of topology._within_chord */
-            const double *na = c->normals + 3 * (int64_t)(a / 3);
-            const double *nb = c->normals + 3 * (int64_t)(b / 3);
-            double dx = na[0] - nb[0], dy = na[1] - nb[1], dz = na[2] - nb[2];
-            double chord = dx * dx;
-            chord = chord + dy * dy;
-            chord = chord + dz * dz;
-            if (!(chord <= c->limit_squared)) {  /* a crease: joins nothing */
+            if (!(chord_squared(c->normals, a, b) <= c->limit_squared)) {  /* a crease */
                 c->successor[a] = a;
                 c->successor[b] = b;
                 continue;
@@ -478,13 +483,7 @@ static void chord_part(void *context, int t, int n) {
         int32_t s = __atomic_load_n(c->successor + k, __ATOMIC_RELAXED);
         int32_t partner = s % 3 == 0 ? s + 2 : s - 1;
         if (s == k || partner < k) continue;  /* alone, or the partner's test */
-        const double *na = c->normals + 3 * (k / 3);
-        const double *nb = c->normals + 3 * (int64_t)(partner / 3);
-        double dx = na[0] - nb[0], dy = na[1] - nb[1], dz = na[2] - nb[2];
-        double chord = dx * dx;
-        chord = chord + dy * dy;
-        chord = chord + dz * dz;
-        if (!(chord <= c->limit_squared)) {  /* a crease: joins nothing */
+        if (!(chord_squared(c->normals, (int32_t)k, partner) <= c->limit_squared)) {
             __atomic_store_n(c->successor + k, (int32_t)k, __ATOMIC_RELAXED);
             __atomic_store_n(c->successor + partner, partner, __ATOMIC_RELAXED);
         }
