@@ -106,11 +106,10 @@ class Renderer:
         key = id(layout)
         if key not in self._buffers:
             # np.ascontiguousarray gives the buffer protocol moderngl reads directly: no
-            # tobytes() copy of a layout that can be hundreds of megabytes. The shared
-            # layout hands its host copy over: the driver keeps its own (app/layout/shared.py)
-            take = getattr(layout, "take_interleaved", layout.interleaved)
+            # tobytes() copy of a layout that can be hundreds of megabytes; the layout
+            # hands its host copy over where it holds one (app/layout/shared.py)
             self._buffers[key] = _MeshBuffers(
-                self.ctx.buffer(take()),
+                self.ctx.buffer(layout.take_interleaved()),
                 self.ctx.buffer(np.ascontiguousarray(layout.indices, np.uint32)),
                 layout.face_count)
             self._layouts[key] = layout

@@ -78,6 +78,11 @@ class BufferArrays:
         """(N, components) float32 in `attributes` order, ready for one VBO."""
         return interleave(self, self.attributes)
 
+    def take_interleaved(self) -> np.ndarray:
+        """interleaved() for the GPU upload, whose driver keeps its own copy: a layout that
+        holds the buffer lets it go here (SharedLayout); this one stacks its fields anew."""
+        return self.interleaved()
+
 
 @dataclass(frozen=True)
 class Layout(BufferArrays):

@@ -255,8 +255,7 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count, pairing=None)
     where the caller has it already (it is consumed).
     """
     native = passes(len(faces))
-    if pairing is None or (native is None and pairing.first is None):  # NumPy needs pairs
-        pairing = edge_pairing(faces, vertex_count)
+    pairing = pairing or edge_pairing(faces, vertex_count)
     watertight = pairing.watertight
     if native is None:
         first, second, _ = smooth_edge_pairs(faces, face_normals, crease_angle, vertex_count,
