@@ -144,8 +144,9 @@ def vertex_sums(positions: np.ndarray, faces: np.ndarray, weighting: str, volume
     np.bincount over the corners does: they are, bit for bit, the group sums of
     group_normals for a vertex whose corners are one group. Corner angles and areas are
     used block by block and never held for the whole mesh. Big meshes take the compiled
-    pass (app/native/): the same numbers, the face normals in rows (its own crease test
-    reads a face's three components at once)."""
+    pass (app/native/): the same sums; the face normals in float32 rows, rounded from these
+    (its own crease test reads a face's three components at once, and makes the float64
+    ones again for the few pairs near its limit: docs/scale.md#face-normals-in-float32)."""
     native = passes(len(faces))
     if native is not None:
         center = None if volume is None else volume.center
@@ -173,11 +174,12 @@ def vertex_sums(positions: np.ndarray, faces: np.ndarray, weighting: str, volume
     return normals, summed, total
 
 
-def group_normals(group, group_count, positions, faces, weighting, face_normals,
-                  vertex_summed, vertex_total):
+def group_normals(group, group_count, positions, faces, weighting, vertex_summed,
+                  vertex_total):
     """Weighted average of face normals per crease group, from vertex_sums' per-vertex sums;
     a cancelled sum falls back to the face normal of the group's first corner (finite,
-    never NaN), and the count of those is returned with the unit normals.
+    never NaN; made again from the positions, as vertex_sums makes it), and the count of
+    those is returned with the unit normals.
 
     A vertex whose corners are all in its own group keeps its sum; the groups of split
     vertices are summed again over those vertices' corners only (in corner order, their
@@ -208,23 +210,20 @@ def group_normals(group, group_count, positions, faces, weighting, face_normals,
     native = passes(len(faces))
     if native is not None:  # the same division, compiled, reading the sums where they are
         unit, cancelled, count = native.unit_sums(summed.T, total, CANCELLED)
-        return _fallback(unit, cancelled, count, group, face_normals)
-    return _unit_sums(np.ascontiguousarray(summed.T), total, group, face_normals)
+    else:
+        unit = np.ascontiguousarray(summed.T)
+        cancelled, count = _unit_sums(unit, total)
+    if count:  # cancelled sums take the face normal of their group's first corner
+        first = first_occurrence(np.asarray(group).ravel(), len(unit))
+        unit[cancelled] = face_geometry(positions, faces[first[cancelled] // 3])[0]
+    return unit, count
 
 
-def _unit_sums(summed, total, group, face_normals):
-    """Normalise (G, 3) C-ordered sums in place; cancelled ones take their group's first
-    corner's face normal."""
+def _unit_sums(summed, total):
+    """Normalise (G, 3) C-ordered sums in place: (cancelled (G,) bool, how many). Cancelled
+    ones are divided by 1."""
     # sums of unit vectors times weights bounded by the coordinate limit: no overflow here
     length = np.sqrt(np.einsum("ij,ij->i", summed, summed))
     cancelled = ~(length > CANCELLED * total)
     summed /= np.where(cancelled, 1.0, length)[:, None]
-    return _fallback(summed, cancelled, int(cancelled.sum()), group, face_normals)
-
-
-def _fallback(summed, cancelled, count, group, face_normals):
-    """Cancelled sums take the face normal of their group's first corner."""
-    if count:
-        first = first_occurrence(np.asarray(group).ravel(), len(summed))
-        summed[cancelled] = face_normals[first[cancelled] // 3]
-    return summed, count
+    return cancelled, int(cancelled.sum())

@@ -246,14 +246,16 @@ def _resort_collisions(order, backward, sorted_high, same, differ) -> None:
         values[members] = values[resorted]
 
 
-def crease_groups(faces, face_normals, crease_angle, vertex_count, pairing=None):
-    """(group id per corner, group count, watertight, welded vertex of each group).
+def crease_groups(positions, faces, face_normals, crease_angle, pairing=None):
+    """(group id per corner, group count, watertight, welded vertex of each group), for the
+    welded `positions` and the unit face normals made from them (vertex_sums').
 
     Group v < vertex_count is (the first fan of) welded vertex v; fans split off by creases
     follow as groups vertex_count, vertex_count + 1, ... With crease_angle 180 (never split)
     the groups are exactly the welded vertices. `pairing`: edge_pairing(faces, vertex_count),
     where the caller has it already (it is consumed).
     """
+    vertex_count = len(positions)
     native = passes(len(faces))
     pairing = pairing or edge_pairing(faces, vertex_count)
     watertight = pairing.watertight
@@ -266,7 +268,7 @@ def crease_groups(faces, face_normals, crease_angle, vertex_count, pairing=None)
         return unsplit
     if native is not None:  # the chord test, the rotation and the walk as one compiled pass
         successor, valence, several, split = native.fans(
-            faces, vertex_count, pairing.first, pairing.second, face_normals,
+            positions, faces, pairing.first, pairing.second, face_normals,
             _chord_limit_squared(crease_angle), WALK_LIMIT, pairing.rotation)
         pairing.rotation = None  # tested in place: it is the fans' successor now
     else:

@@ -130,11 +130,12 @@ def _with_normals(mesh: MeshData, normals: str, crease_angle: float,
         face_normals, vertex_summed, vertex_total = sums
         del sums
         group, group_count, watertight, group_vertex = crease_groups(
-            welded_faces, face_normals, crease_angle, len(welded_first), pairing)
+            welded_positions, welded_faces, face_normals, crease_angle, pairing)
+        del face_normals
         group_normal, cancelled = group_normals(
-            group, group_count, welded_positions, welded_faces, weighting, face_normals,
-            vertex_summed, vertex_total)
-        del face_normals, vertex_summed, vertex_total
+            group, group_count, welded_positions, welded_faces, weighting, vertex_summed,
+            vertex_total)
+        del vertex_summed, vertex_total
         if cancelled:
             warnings.append(f"{cancelled} vertex normals cancelled out (opposing faces): "
                             "they use the normal of their first face")

@@ -23,12 +23,12 @@ _VOID, _I64, _F64, _I32, _F32, _INT = (ctypes.c_void_p, ctypes.c_int64, ctypes.c
                                         ctypes.c_int32, ctypes.c_float, ctypes.c_int)
 _SIGNATURES = {  # (result, arguments); every function's last argument is the thread count
     "sl_solid_faces": (_I64, [_VOID, _VOID, _I64, _F64, _VOID, _VOID, _INT]),
-    "sl_vertex_sums": (None, [_VOID, _VOID, _I64, _I64, _INT, _VOID, _VOID, _VOID, _I64,
-                              _VOID, _VOID, _VOID, _INT]),
+    "sl_vertex_sums": (None, [_VOID, _VOID, _I64, _I64, _INT, _VOID, _VOID, _VOID, _VOID,
+                              _I64, _VOID, _VOID, _VOID, _INT]),
     "sl_edge_pairs": (_I64, [_VOID, _I64, _I64, _VOID, _VOID, _VOID, _VOID, _VOID, _VOID,
                              _INT]),
-    "sl_fans": (_I64, [_VOID, _I64, _I64, _VOID, _VOID, _I64, _VOID, _F64, _I64, _VOID, _VOID,
-                       _VOID, _VOID, _INT]),
+    "sl_fans": (_I64, [_VOID, _VOID, _I64, _I64, _VOID, _VOID, _I64, _VOID, _F64, _I64, _VOID,
+                       _VOID, _VOID, _VOID, _INT]),
     "sl_normals_never_vanish": (_I32, [_VOID, _I64, _VOID, _I64, _F32, _INT]),
     "sl_unit_sums": (_I64, [_VOID, _I64, _VOID, _I64, _I64, _F64, _VOID, _VOID, _INT]),
     "sl_row_hashes": (None, [_VOID, _I64, _I64, _VOID, _INT]),
@@ -70,22 +70,25 @@ class Passes:
         return solid, used
 
     def vertex_sums(self, positions, faces, weighting, center=None):
-        """normals.vertex_sums: (face normals (F, 3), sums (3, V), totals (V,), the signed
-        volume's sum (p0 - c)·(a × b) when `center` is given, else None). The sums and
-        totals are views of one (V, 4) array: a vertex's four accumulators share a cache
-        line."""
+        """normals.vertex_sums: (face normals (F, 3) float32, sums (3, V), totals (V,), the
+        signed volume's sum (p0 - c)·(a × b) when `center` is given, else None). The face
+        normals are NumPy's float64 ones rounded to float32 (fans' crease test reads them,
+        and makes the float64 ones again where it must); the sums are made from the float64
+        ones. The sums and totals are views of one (V, 4) array: a vertex's four
+        accumulators share a cache line."""
         positions, faces = _rows(positions, np.float64), _rows(faces, np.int32)
-        normals = np.empty((len(faces), 3))
+        normals = np.empty((len(faces), 3), dtype=np.float32)
         sums = np.empty((len(positions), 4))  # zeroed by the pass, on the cores
         chunk = -(-max(1, min(CHUNK, len(faces))) // VOLUME_BLOCK) * VOLUME_BLOCK
-        weights = np.empty(3 * chunk)
+        chunk_normals, weights = np.empty(3 * chunk), np.empty(3 * chunk)
         volumes = np.empty(-(-len(faces) // VOLUME_BLOCK))
         volume = ctypes.c_double(0.0)
         middle = None if center is None else np.ascontiguousarray(center, dtype=np.float64)
         self.sl_vertex_sums(_at(positions), _at(faces), len(faces), len(positions),
-                            WEIGHTINGS[weighting], _at(normals), _at(sums), _at(weights),
-                            chunk, _at(volumes), None if middle is None else _at(middle),
-                            ctypes.byref(volume), self.threads)
+                            WEIGHTINGS[weighting], _at(normals), _at(chunk_normals),
+                            _at(sums), _at(weights), chunk, _at(volumes),
+                            None if middle is None else _at(middle), ctypes.byref(volume),
+                            self.threads)
         return normals, sums[:, :3].T, sums[:, 3], None if center is None else volume.value
 
     def edge_pairs(self, faces, vertex_count):
@@ -114,14 +117,18 @@ class Passes:
                                    ctypes.byref(watertight), self.threads)
         return int(pairs), bool(watertight.value)
 
-    def fans(self, faces, vertex_count, first, second, face_normals, limit_squared,
+    def fans(self, positions, faces, first, second, face_normals, limit_squared,
              walk_limit, rotation=None):
         """topology's rotation, corner counts and one-fan walk: (successor int32 (3F,),
-        valence intp (V,), several bool (V,), how many are several). limit_squared < 0 joins
-        every pair. With `rotation` (edge_rotation's successor; first and second None) the
-        chord test is made on it in place, and it is the successor returned."""
-        faces = _rows(faces, np.int32)
-        rows = _rows(face_normals, np.float64)
+        valence int32 (V,), several bool (V,), how many are several). limit_squared < 0 joins
+        every pair. The chord test reads the face normals as float32 (vertex_sums' rows;
+        float64 ones are rounded) and, near its limit, makes the float64 ones again from
+        `positions` (the welded positions the normals were made from). With `rotation`
+        (edge_rotation's successor; first and second None) the chord test is made on it in
+        place, and it is the successor returned."""
+        positions, faces = _rows(positions, np.float64), _rows(faces, np.int32)
+        vertex_count = len(positions)
+        rows = _rows(face_normals, np.float32)
         if rotation is None:
             first = np.ascontiguousarray(first, dtype=np.int32)
             second = np.ascontiguousarray(second, dtype=np.int32)
@@ -130,13 +137,14 @@ class Passes:
         else:
             assert rotation.dtype == np.int32 and rotation.shape == (faces.size,)
             successor, pair_arrays = rotation, (None, None, 0)
-        valence = np.empty(vertex_count, dtype=np.int64)
+        valence = np.empty(vertex_count, dtype=np.int32)
         several = np.empty(vertex_count, dtype=bool)
         start = np.empty(vertex_count, dtype=np.int32)
-        count = self.sl_fans(_at(faces), len(faces), vertex_count, *pair_arrays, _at(rows),
-                             float(limit_squared), int(walk_limit), _at(successor),
-                             _at(valence), _at(several), _at(start), self.threads)
-        return successor, valence.astype(np.intp, copy=False), several, int(count)
+        count = self.sl_fans(_at(positions), _at(faces), len(faces), vertex_count,
+                             *pair_arrays, _at(rows), float(limit_squared), int(walk_limit),
+                             _at(successor), _at(valence), _at(several), _at(start),
+                             self.threads)
+        return successor, valence, several, int(count)
 
     def unit_sums(self, summed, total, cancel):
         """normals._unit_sums before its fallback: (unit rows (G, 3), cancelled (G,) bool,

@@ -19,9 +19,12 @@ from pathlib import Path
 
 SOURCE = Path(__file__).with_name("prep.c")
 # -ffp-contract=off: no fused multiply-add, so every product is rounded as NumPy rounds it;
-# no -ffast-math and no -march: the same IEEE operations in the same order on any x86-64.
-FLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-pthread", "-ffp-contract=off",
-         "-fno-fast-math")
+# no -ffast-math and no -march: the same IEEE operations in the same order on any x86-64 (the
+# AVX2 clone of a loop does them four at a time, prep.c: CLONED). -fno-trapping-math and
+# -fno-math-errno let -O3 run branch-free loops and sqrt in vector registers: no exception
+# flag or errno is ever read, and the values are the same.
+FLAGS = ("-O3", "-std=c99", "-fPIC", "-shared", "-pthread", "-ffp-contract=off",
+         "-fno-fast-math", "-fno-trapping-math", "-fno-math-errno")
 BUILD_SECONDS = 120  # a compiler that takes longer is treated as absent
 DISABLE = "SHADELAB_NATIVE"  # "0": never build or load it
 

@@ -22,6 +22,16 @@ every array, C-contiguous, with the sizes named; indices have been validated
 #include <string.h>
 
 #define PI 3.141592653589793
+/* A function built twice, for any x86-64 and for one with AVX2, the one run picked when the
+   library loads; elsewhere built once. */
+#if defined(__x86_64__) && defined(__has_attribute)
+#if __has_attribute(target_clones)
+#define CLONED __attribute__((target_clones("avx2", "default")))
+#endif
+#endif
+#ifndef CLONED
+#define CLONED
+#endif
 #define MAX_THREADS 16
 #define VOLUME_BLOCK 1024 /* faces per partial sum of the signed volume */
 /* Pairs ahead whose faces' normals and corners are fetched while this one is tested: they lie
@@ -119,7 +129,9 @@ static inline double corner_angle(double y, double x) {
     double ax = fabs(x);
     double lo = ax < y ? ax : y, hi = ax < y ? y : ax;
     double a = atan_unit(lo / (hi > 0 ? hi : 1.0));
-    int wide = ax >= y, forward = !signbit(x);  /* wide: within pi/4 of 0 or of pi */
+    /* wide: within pi/4 of 0 or of pi; forward: the sign bit clear (copysign, not signbit,
+       which the compiler cannot run on vector registers) */
+    int wide = ax >= y, forward = copysign(1.0, x) > 0;
     double base = wide ? (forward ? 0.0 : PI) : PI / 2;
     double extra = wide ? (forward ? 0.0 : 2 * MOREBITS) : MOREBITS;
     return base + (extra + (wide == forward ? a : -a));
@@ -170,13 +182,54 @@ typedef struct {
     const int32_t *faces;
     int64_t face_count, vertex_count;
     int weighting;
-    double *normals, *sums, *weights, *volumes;
+    float *normals;  /* (F, 3): the unit face normals rounded to float32 */
+    double *chunk_normals, *sums, *weights, *volumes;  /* chunk_normals: the chunk's own */
     const double *center;
     int64_t chunk, size;  /* the faces chunk .. chunk + size of this step */
+    int64_t bound[MAX_THREADS + 1];  /* thread t adds the chunk's corners at vertices
+                                        bound[t] .. bound[t + 1] - 1 */
 } sums_t;
 
+#define STRIP 256 /* faces whose edge products are gathered before their divisions */
+
+/* A strip's face lengths, unit normals and corner weights from its edge products (cross c,
+   a.a, a.b), face after face with no branch, so that the compiler runs several faces at once
+   in vector registers: the same IEEE operations on each, so the same bits (and on a machine
+   with AVX2, a clone with wider registers). */
+CLONED static void strip_units(int64_t count, int weighting, const double *cx,
+                               const double *cy, const double *cz, const double *aa,
+                               const double *ab, double *normal, float *rounded, double *w) {
+    if (weighting == 0) {  /* the corner angles, as normals._corner_angles */
+        for (int64_t i = 0; i < count; i++) {
+            double length = sqrt((cx[i] * cx[i] + cz[i] * cz[i]) + cy[i] * cy[i]);
+            double w0 = corner_angle(length, ab[i]);
+            double w1 = corner_angle(length, aa[i] - ab[i]);
+            double w2 = PI - w0 - w1;
+            w[3 * i] = w0;
+            w[3 * i + 1] = w1;
+            w[3 * i + 2] = w2 >= 0.0 ? w2 : 0.0;  /* np.maximum(x, 0.0); x is never NaN */
+        }
+    } else {
+        for (int64_t i = 0; i < count; i++) {
+            double length = sqrt((cx[i] * cx[i] + cz[i] * cz[i]) + cy[i] * cy[i]);
+            w[3 * i] = w[3 * i + 1] = w[3 * i + 2] = weighting == 1 ? length / 2 : 1.0;
+        }
+    }
+    for (int64_t i = 0; i < count; i++) {
+        double length = sqrt((cx[i] * cx[i] + cz[i] * cz[i]) + cy[i] * cy[i]);
+        double divisor = length > 0 ? length : 1.0;
+        double x = cx[i] / divisor, y = cy[i] / divisor, z = cz[i] / divisor;
+        normal[3 * i] = x;
+        normal[3 * i + 1] = y;
+        normal[3 * i + 2] = z;
+        rounded[3 * i] = (float)x;
+        rounded[3 * i + 1] = (float)y;
+        rounded[3 * i + 2] = (float)z;
+    }
+}
+
 /* A thread's share of the chunk's faces (whole blocks of VOLUME_BLOCK): unit normals, corner
-   weights, and each block's volume sum. */
+   weights, and each block's volume sum; strip by strip, the edge products first. */
 static void faces_part(void *context, int t, int n) {
     sums_t *c = context;
     int64_t blocks = (c->size + VOLUME_BLOCK - 1) / VOLUME_BLOCK;
@@ -184,30 +237,34 @@ static void faces_part(void *context, int t, int n) {
     int64_t high = c->chunk + VOLUME_BLOCK * part(blocks, t + 1, n);
     if (high > c->chunk + c->size) high = c->chunk + c->size;
     double volume = 0.0;
-    for (int64_t f = low; f < high; f++) {
-        EDGES(c->pos, c->faces, f);
-        if (c->center) {
-            volume += (p0[0] - c->center[0]) * cx + (p0[1] - c->center[1]) * cy
-                      + (p0[2] - c->center[2]) * cz;
-            if ((f + 1) % VOLUME_BLOCK == 0 || f + 1 == high) {
-                c->volumes[f / VOLUME_BLOCK] = volume;
-                volume = 0.0;
+    double sx[STRIP], sy[STRIP], sz[STRIP], saa[STRIP], sab[STRIP];
+    for (int64_t strip = low; strip < high; strip += STRIP) {
+        int64_t count = high - strip < STRIP ? high - strip : STRIP;
+        for (int64_t i = 0; i < count; i++) {
+            int64_t f = strip + i;
+            const double *p0 = c->pos + 3 * (int64_t)c->faces[3 * f];
+            const double *p1 = c->pos + 3 * (int64_t)c->faces[3 * f + 1];
+            const double *p2 = c->pos + 3 * (int64_t)c->faces[3 * f + 2];
+            double ax = p1[0] - p0[0], ay = p1[1] - p0[1], az = p1[2] - p0[2];
+            double bx = p2[0] - p0[0], by = p2[1] - p0[1], bz = p2[2] - p0[2];
+            double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;
+            if (c->center) {
+                volume += (p0[0] - c->center[0]) * cx + (p0[1] - c->center[1]) * cy
+                          + (p0[2] - c->center[2]) * cz;
+                if ((f + 1) % VOLUME_BLOCK == 0 || f + 1 == high) {
+                    c->volumes[f / VOLUME_BLOCK] = volume;
+                    volume = 0.0;
+                }
             }
+            sx[i] = cx;
+            sy[i] = cy;
+            sz[i] = cz;
+            saa[i] = ax * ax + ay * ay + az * az;
+            sab[i] = ax * bx + ay * by + az * bz;
         }
-        double divisor = length > 0 ? length : 1.0;
-        double *normal = c->normals + 3 * f, *w = c->weights + 3 * (f - c->chunk);
-        normal[0] = cx / divisor;
-        normal[1] = cy / divisor;
-        normal[2] = cz / divisor;
-        if (c->weighting == 0) {  /* the corner angles, as normals._corner_angles */
-            double aa = ax * ax + ay * ay + az * az, ab = ax * bx + ay * by + az * bz;
-            w[0] = corner_angle(length, ab);
-            w[1] = corner_angle(length, aa - ab);
-            w[2] = PI - w[0] - w[1];
-            if (!(w[2] >= 0.0)) w[2] = 0.0;  /* np.maximum(x, 0.0); x is never NaN */
-        } else {
-            w[0] = w[1] = w[2] = c->weighting == 1 ? length / 2 : 1.0;
-        }
+        strip_units(count, c->weighting, sx, sy, sz, saa, sab,
+                    c->chunk_normals + 3 * (strip - c->chunk), c->normals + 3 * strip,
+                    c->weights + 3 * (strip - c->chunk));
     }
 }
 
@@ -221,11 +278,12 @@ static void zero_part(void *context, int t, int n) {
 /* A thread's vertices: the chunk's corners at them added in corner order. */
 static void corners_part(void *context, int t, int n) {
     sums_t *c = context;
-    int64_t low = part(c->vertex_count, t, n), high = part(c->vertex_count, t + 1, n);
+    int64_t low = c->bound[t], high = c->bound[t + 1];
+    (void)n;
     for (int64_t corner = 3 * c->chunk; corner < 3 * (c->chunk + c->size); corner++) {
         int64_t v = c->faces[corner];
         if (v < low || v >= high) continue;
-        const double *normal = c->normals + 3 * (corner / 3);
+        const double *normal = c->chunk_normals + 3 * (corner / 3 - c->chunk);
         double w = c->weights[corner - 3 * c->chunk], *sum = c->sums + 4 * v;
         sum[0] += w * normal[0];
         sum[1] += w * normal[1];
@@ -234,26 +292,51 @@ static void corners_part(void *context, int t, int n) {
     }
 }
 
-/* The normals' face pass: unit face normals ((F, 3) rows), and each corner's weighted face
-   normal added into its vertex's sums and its weight into the vertex's total, in corner
-   order: sums are (V, 4) rows (x, y, z, total), set to zero here (by the threads, each its
-   own vertices), so that one corner touches one cache line. weighting: 0 angle, 1 area, 2 uniform. Chunk by chunk of `chunk` faces,
-   the threads compute the faces (their corner weights into `weights`, 3 * chunk), then add
-   the corners. With center non-NULL the signed volume's sum (p0 - c) . (a x b) is returned
+#define SAMPLES 64 /* corners sampled per thread to split a chunk's vertices */
+
+/* The chunk's vertices split between the threads at quantiles of its sampled corners, so that
+   each thread adds about as many corners whatever the numbering: a file numbered in first use
+   puts nearly all of a chunk's corners in a narrow range of vertices, which a split of all
+   the vertices would give to one thread. Any split gives the same sums (each vertex's
+   corners are added by one thread, in corner order). */
+static void split_chunk(sums_t *c, int n) {
+    int64_t samples[SAMPLES * MAX_THREADS], count = SAMPLES * n, corners = 3 * c->size;
+    for (int64_t i = 0; i < count; i++) {  /* insertion sort of the samples: few */
+        int64_t v = c->faces[3 * c->chunk + corners * i / count], j = i - 1;
+        for (; j >= 0 && samples[j] > v; j--) samples[j + 1] = samples[j];
+        samples[j + 1] = v;
+    }
+    c->bound[0] = 0;
+    for (int t = 1; t < n; t++) c->bound[t] = samples[count * t / n];
+    c->bound[n] = c->vertex_count;
+}
+
+/* The normals' face pass: unit face normals, and each corner's weighted face normal added
+   into its vertex's sums and its weight into the vertex's total, in corner order: sums are
+   (V, 4) rows (x, y, z, total), set to zero here (by the threads, each its own vertices),
+   so that one corner touches one cache line. weighting: 0 angle, 1 area, 2 uniform. Chunk
+   by chunk of `chunk` faces, the threads compute the faces (their unit normals into
+   `chunk_normals` and their corner weights into `weights`, 3 * chunk each), then add the
+   corners. The sums use the float64 normals; `normals` ((F, 3) rows) keeps them rounded to
+   float32, which is all the crease test needs away from its limit (see `joins`): half the
+   memory of a mesh's face normals. With center non-NULL the signed volume's sum (p0 - c) . (a x b) is returned
    through volume: summed block by block of VOLUME_BLOCK faces into `volumes` (one per
    block), then the blocks in order, so that it too is the same for any thread count (the
    chunk is rounded up to whole blocks). */
 void sl_vertex_sums(const double *pos, const int32_t *faces, int64_t face_count,
-                    int64_t vertex_count, int weighting, double *normals, double *sums,
-                    double *weights, int64_t chunk, double *volumes, const double *center,
-                    double *volume, int threads) {
-    sums_t c = {pos, faces, face_count, vertex_count, weighting, normals, sums, weights,
-                volumes, center, 0, 0};
+                    int64_t vertex_count, int weighting, float *normals,
+                    double *chunk_normals, double *sums, double *weights, int64_t chunk,
+                    double *volumes, const double *center, double *volume, int threads) {
+    sums_t c = {pos, faces, face_count, vertex_count, weighting, normals, chunk_normals, sums,
+                weights, volumes, center, 0, 0};
+    if (threads < 1) threads = 1;
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
     chunk = (chunk + VOLUME_BLOCK - 1) / VOLUME_BLOCK * VOLUME_BLOCK;
     in_parallel(threads, zero_part, &c);
     for (c.chunk = 0; c.chunk < face_count; c.chunk += chunk) {
         c.size = face_count - c.chunk < chunk ? face_count - c.chunk : chunk;
         in_parallel(threads, faces_part, &c);
+        split_chunk(&c, threads);
         in_parallel(threads, corners_part, &c);
     }
     if (center) {
@@ -407,29 +490,59 @@ int64_t sl_edge_pairs(const int32_t *faces, int64_t face_count, int64_t vertex_c
 /* ---- crease fans ------------------------------------------------------------------------- */
 
 typedef struct {
+    const double *pos;
     const int32_t *faces;
     int64_t face_count, vertex_count;
     const int32_t *first, *second;
     int64_t pair_count;
-    const double *normals;
+    const float *normals;
     double limit_squared;
     int64_t walk_limit;
     int32_t *successor;
-    int64_t *valence;
+    int32_t *valence;  /* corners per vertex (3 face_count < 2^31) */
     uint8_t *several;
     int32_t *start;
     int64_t split[MAX_THREADS];
 } fans_t;
 
-/* |n_a - n_b|^2 of the unit normals of corners a's and b's faces, summed x, y, then z (as
-   topology._within_chord sums it). */
-static inline double chord_squared(const double *normals, int32_t a, int32_t b) {
-    const double *na = normals + 3 * (int64_t)(a / 3);
-    const double *nb = normals + 3 * (int64_t)(b / 3);
-    double dx = na[0] - nb[0], dy = na[1] - nb[1], dz = na[2] - nb[2];
+/* How far the crease test's chord from float32 normals can lie from the chord of the float64
+   normals they were rounded from: each unit normal moves by at most 2^-24 (half an ulp per
+   component, relative), the difference of two by 2^-23, and |n_a - n_b|^2 (at most 4) by
+   2^-23 (2 |n_a - n_b| + 2^-23) <= 4.8e-7; the sums' own rounding adds ~1e-15. Twice that. */
+#define CHORD_SLACK 1e-6
+
+/* |n_a - n_b|^2 summed x, y, then z (as topology._within_chord sums it). */
+static inline double chord_of(double ax, double ay, double az, double bx, double by,
+                              double bz) {
+    double dx = ax - bx, dy = ay - by, dz = az - bz;
     double chord = dx * dx;
     chord = chord + dy * dy;
     return chord + dz * dz;
+}
+
+/* Face f's unit normal in float64, as the normals' face pass computes it. */
+static inline void face_unit(const double *pos, const int32_t *faces, int64_t f, double *n) {
+    EDGES(pos, faces, f);
+    double divisor = length > 0 ? length : 1.0;
+    n[0] = cx / divisor;
+    n[1] = cy / divisor;
+    n[2] = cz / divisor;
+}
+
+/* Whether corners a's and b's faces join: the chord of their float64 unit normals within the
+   limit (topology._within_chord's test). Decided from the float32 normals where their chord
+   lies more than CHORD_SLACK from the limit, else from the float64 normals made again from
+   the positions: the same answer as the float64 test always. */
+static inline int joins(const fans_t *c, int32_t a, int32_t b) {
+    const float *na = c->normals + 3 * (int64_t)(a / 3);
+    const float *nb = c->normals + 3 * (int64_t)(b / 3);
+    double chord = chord_of(na[0], na[1], na[2], nb[0], nb[1], nb[2]);
+    if (chord <= c->limit_squared - CHORD_SLACK) return 1;
+    if (chord > c->limit_squared + CHORD_SLACK) return 0;
+    double ua[3], ub[3];
+    face_unit(c->pos, c->faces, a / 3, ua);
+    face_unit(c->pos, c->faces, b / 3, ub);
+    return chord_of(ua[0], ua[1], ua[2], ub[0], ub[1], ub[2]) <= c->limit_squared;
 }
 
 static void rotation_part(void *context, int t, int n) {
@@ -454,7 +567,7 @@ static void joined_part(void *context, int t, int n) {
         }
         int32_t a = c->first[p], b = c->second[p];
         if (c->limit_squared >= 0) {  /* the chord test of topology._within_chord */
-            if (!(chord_squared(c->normals, a, b) <= c->limit_squared)) {  /* a crease */
+            if (!joins(c, a, b)) {  /* a crease */
                 c->successor[a] = a;
                 c->successor[b] = b;
                 continue;
@@ -483,7 +596,7 @@ static void chord_part(void *context, int t, int n) {
         int32_t s = __atomic_load_n(c->successor + k, __ATOMIC_RELAXED);
         int32_t partner = s % 3 == 0 ? s + 2 : s - 1;
         if (s == k || partner < k) continue;  /* alone, or the partner's test */
-        if (!(chord_squared(c->normals, (int32_t)k, partner) <= c->limit_squared)) {
+        if (!joins(c, (int32_t)k, partner)) {
             __atomic_store_n(c->successor + k, (int32_t)k, __ATOMIC_RELAXED);
             __atomic_store_n(c->successor + partner, partner, __ATOMIC_RELAXED);
         }
@@ -533,18 +646,19 @@ static void walk_part(void *context, int t, int n) {
 }
 
 /* Crease fans, up to the general search: the rotation about each vertex across the pairs
-   whose faces' unit normals ((F, 3) rows) are within the chord limit (all pairs when
-   limit_squared < 0), each vertex's corner count, and which vertices are not one closed
+   whose faces' unit normals are within the chord limit (all pairs when limit_squared < 0;
+   normals: sl_vertex_sums' float32 rows, pos: the positions they were made from, for the
+   pairs near the limit), each vertex's corner count, and which vertices are not one closed
    fan (several[v] = 1: more corners than walk_limit, or the walk from its last corner does
    not return after exactly its corner count). successor: identity where nothing joins.
    Where first is NULL, successor holds sl_edge_pairs' rotation already and the chord test is
    made on it in place. Returns the count of such vertices. Scratch: start (vertex count). */
-int64_t sl_fans(const int32_t *faces, int64_t face_count, int64_t vertex_count,
-                const int32_t *first, const int32_t *second, int64_t pair_count,
-                const double *normals, double limit_squared, int64_t walk_limit,
-                int32_t *successor, int64_t *valence, uint8_t *several, int32_t *start,
-                int threads) {
-    fans_t c = {faces, face_count, vertex_count, first, second, pair_count, normals,
+int64_t sl_fans(const double *pos, const int32_t *faces, int64_t face_count,
+                int64_t vertex_count, const int32_t *first, const int32_t *second,
+                int64_t pair_count, const float *normals, double limit_squared,
+                int64_t walk_limit, int32_t *successor, int32_t *valence, uint8_t *several,
+                int32_t *start, int threads) {
+    fans_t c = {pos, faces, face_count, vertex_count, first, second, pair_count, normals,
                 limit_squared, walk_limit, successor, valence, several, start, {0}};
     if (first == NULL) {  /* the pairing's rotation: only the chord test is left */
         if (limit_squared >= 0) in_parallel(threads, chord_part, &c);

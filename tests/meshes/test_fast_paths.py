@@ -150,7 +150,7 @@ def test_crease_groups_bit_for_bit(name, spare_bits, tiny_blocks, monkeypatch):
     face_normals = before.face_geometry(positions, faces)[0]
     for crease in CREASES:
         group, count, watertight, group_vertex = topology.crease_groups(
-            faces, face_normals, crease, vertex_count)
+            positions, faces, face_normals, crease)
         old = before.crease_groups(faces, face_normals, crease, vertex_count)
         np.testing.assert_array_equal(group, old[0])
         assert (count, watertight) == old[1:3]
@@ -195,7 +195,7 @@ def test_vertex_sums_and_group_normals_bit_for_bit(name, weighting, crease, tiny
     group, count, _, _ = before.crease_groups(faces, face_normals, crease, vertex_count)
     weights = normals_module.corner_weights(weighting, double_area, angles)
     new, new_cancelled = normals_module.group_normals(group, count, positions, faces,
-                                                      weighting, new_normals, summed, total)
+                                                      weighting, summed, total)
     old, old_cancelled = before.group_normals(group, count, face_normals, weights)
     np.testing.assert_array_equal(new, old)
     assert new_cancelled == old_cancelled
@@ -207,7 +207,7 @@ def test_cancelled_normals_bit_for_bit():
     face_normals, double_area, angles = before.face_geometry(positions, faces)
     weights = normals_module.corner_weights("uniform", double_area, angles)
     sums = normals_module.vertex_sums(positions, faces, "uniform")
-    new = normals_module.group_normals(faces.ravel(), 3, positions, faces, "uniform", *sums)
+    new = normals_module.group_normals(faces.ravel(), 3, positions, faces, "uniform", *sums[1:])
     old = before.group_normals(faces.ravel(), 3, face_normals, weights)
     np.testing.assert_array_equal(new[0], old[0])
     assert new[1] == old[1] == 3

@@ -76,11 +76,11 @@ def test_the_thread_count_and_the_chunk_change_nothing(native, monkeypatch, thre
                          passes.vertex_sums(positions, faces, "angle", np.zeros(3)),
                          passes.edge_pairs(faces, vertex_count)]
         first, second, _ = passes.result[2]
-        passes.result.append(passes.fans(faces, vertex_count, first, second,
+        passes.result.append(passes.fans(positions, faces, first, second,
                                          passes.result[1][0], 0.3, topology.WALK_LIMIT))
         rotation = passes.edge_rotation(faces, vertex_count)
         passes.result.append(rotation[1:])
-        passes.result.append(passes.fans(faces, vertex_count, None, None, passes.result[1][0],
+        passes.result.append(passes.fans(positions, faces, None, None, passes.result[1][0],
                                          0.3, topology.WALK_LIMIT, rotation[0]))
     for old, new in zip(one.result, many.result, strict=True):
         for old_value, new_value in zip(old, new, strict=True):
@@ -113,8 +113,7 @@ def test_vertex_sums(switch, name, weighting):
         results.append((normals_module.vertex_sums(positions, faces, weighting, volume),
                         volume.value))
     (old, old_volume), (new, new_volume) = results
-    for old_array, new_array in zip(old, new, strict=True):
-        np.testing.assert_array_equal(new_array, old_array)
+    _same_sums(old, new)
     scale = np.abs(positions - volume.center).max() ** 3 * len(faces)
     assert abs(new_volume - old_volume) <= 1e-10 * scale
 
@@ -128,8 +127,17 @@ def test_vertex_sums_on_hard_geometry(switch, seed):
         old = normals_module.vertex_sums(positions, faces, weighting)
         switch(True)
         new = normals_module.vertex_sums(positions, faces, weighting)
-        for old_array, new_array in zip(old, new, strict=True):
-            np.testing.assert_array_equal(new_array, old_array)
+        _same_sums(old, new)
+
+
+def _same_sums(numpy_result, compiled_result):
+    """The compiled vertex_sums: the same sums bit for bit, and the face normals NumPy's
+    float64 ones rounded to float32."""
+    (normals, *sums), (compiled_normals, *compiled_sums) = numpy_result, compiled_result
+    assert compiled_normals.dtype == np.float32
+    np.testing.assert_array_equal(compiled_normals, normals.astype(np.float32))
+    for old_array, new_array in zip(sums, compiled_sums, strict=True):
+        np.testing.assert_array_equal(new_array, old_array)
 
 
 def _pairs(first, second):
@@ -175,9 +183,9 @@ def test_the_fans_are_the_same_from_pairs_or_from_the_rotation(native, name):
     first, second, _ = native.edge_pairs(faces, vertex_count)
     for limit in (-1.0, 0.0, 1e-12, 0.3, 2.0, 4.0):
         rotation = native.edge_rotation(faces, vertex_count)[0]
-        by_pairs = native.fans(faces, vertex_count, first, second, face_normals, limit,
+        by_pairs = native.fans(positions, faces, first, second, face_normals, limit,
                                topology.WALK_LIMIT)
-        by_rotation = native.fans(faces, vertex_count, None, None, face_normals, limit,
+        by_rotation = native.fans(positions, faces, None, None, face_normals, limit,
                                   topology.WALK_LIMIT, rotation)
         assert by_rotation[0] is rotation  # tested where it lies
         for old, new in zip(by_pairs, by_rotation, strict=True):
@@ -190,12 +198,52 @@ def test_crease_groups(switch, name):
     face_normals = normals_module.vertex_sums(positions, faces, "angle")[0]
     for crease in CREASES:
         switch(False)
-        old = topology.crease_groups(faces, face_normals, crease, vertex_count)
+        old = topology.crease_groups(positions, faces, face_normals, crease)
         switch(True)
-        new = topology.crease_groups(faces, face_normals, crease, vertex_count)
+        new = topology.crease_groups(positions, faces, face_normals, crease)
         np.testing.assert_array_equal(new[0], old[0])
         assert new[1:3] == old[1:3]
         np.testing.assert_array_equal(new[3], old[3])
+
+
+def _hinges(crease_angle: float, count: int = 2000):
+    """`count` separate pairs of triangles, each hinged on an edge along x, the second turned
+    from the first by angles packed within a few 1e-6 (relative) of the crease limit: where
+    the float32 face normals alone would decide some pairs wrongly."""
+    limit_angle = np.radians(crease_angle) + topology.ANGLE_TOLERANCE
+    angles = limit_angle * (1 + np.linspace(-3e-6, 3e-6, count))
+    hinge = np.zeros((count, 4, 3))
+    hinge[:, 1, 0] = 1.0
+    hinge[:, 2] = [0.5, 1.0, 0.0]
+    hinge[:, 3, 0], hinge[:, 3, 1], hinge[:, 3, 2] = 0.5, -np.cos(angles), np.sin(angles)
+    hinge[:, :, 0] += 2.0 * np.arange(count)[:, None]  # apart: no shared positions
+    faces = np.array([[0, 1, 2], [1, 0, 3]]) + 4 * np.arange(count)[:, None, None]
+    return hinge.reshape(-1, 3), faces.reshape(-1, 3).astype(np.int32)
+
+
+@pytest.mark.parametrize("crease", [0.0, 12.0, 30.0, 179.0])
+def test_the_crease_test_near_its_limit_is_the_float64_test(switch, crease):
+    """The compiled crease test reads float32 face normals and makes the float64 ones again
+    for pairs within CHORD_SLACK of the limit: on hinges packed about the limit, where the
+    float32 normals alone would misjudge some, its groups are NumPy's float64 groups."""
+    positions, faces = _hinges(crease)
+    face_normals = normals_module.face_geometry(positions, faces)[0]
+    limit = topology._chord_limit_squared(crease)
+    first, second = np.arange(0, faces.size, 6), np.arange(3, faces.size, 6)  # the hinges
+    exact = topology._within_chord(first, second, face_normals, limit)
+    rounded = topology._within_chord(first, second,
+                                     face_normals.astype(np.float32).astype(np.float64), limit)
+    assert (rounded != exact).any(), "no hinge near enough the limit to test the recheck"
+    assert exact.any() and not exact.all()
+    results = []
+    for on in (False, True):
+        switch(on)
+        normals = normals_module.vertex_sums(positions, faces, "angle")[0]
+        results.append(topology.crease_groups(positions, faces, normals, crease))
+    (old_group, *old_rest), (new_group, *new_rest) = results
+    np.testing.assert_array_equal(new_group, old_group)
+    assert new_rest[:2] == old_rest[:2]
+    np.testing.assert_array_equal(new_rest[2], old_rest[2])
 
 
 def _outward_inward():
