@@ -19,6 +19,7 @@ from app.layout.shared import SharedLayout
 from app.meshes import MeshData, MeshWithNormals, with_normals
 from app.meshes.load import read_mesh_parts
 from app.meshes.mesh_file import MeshFile, builtin_file
+from app.native import passes
 from app.scene import TWO_SIDED_AUTO, Scene, SceneObject
 from app.transforms import model_matrix
 
@@ -154,7 +155,11 @@ def _enclosing_sphere(centers: np.ndarray, radii: np.ndarray) -> tuple[np.ndarra
 
 def _largest_norm(positions: np.ndarray) -> float:
     """max |p| over (V, 3) rows, column by column: the same sums as `(p ** 2).sum(axis=1)`
-    (x² + y², then + z²) at a third of its time and without its (V, 3) temporary."""
+    (x² + y², then + z²) at a third of its time and without its (V, 3) temporary; big meshes
+    take the compiled pass (the same sums, no temporaries at all)."""
+    native = passes(len(positions))
+    if native is not None:
+        return native.largest_norm(positions)
     x, y, z = positions.T
     return float(np.sqrt((x * x + y * y + z * z).max()))
 

@@ -33,6 +33,7 @@ _SIGNATURES = {  # (result, arguments); every function's last argument is the th
     "sl_unit_sums": (_I64, [_VOID, _I64, _VOID, _I64, _I64, _F64, _VOID, _VOID, _INT]),
     "sl_row_hashes": (None, [_VOID, _I64, _I64, _VOID, _INT]),
     "sl_bounds": (None, [_VOID, _I64, _VOID, _VOID, _INT]),
+    "sl_largest_norm_squared": (_F64, [_VOID, _I64, _INT]),
     "sl_interleave": (None, [_VOID, _I64, _VOID, _I64, _I64, _INT]),
     "sl_recentre": (None, [_VOID, _I64, _VOID, _VOID, _INT]),
     "sl_copy_rows": (None, [_VOID, _I64, _I64, _I64, _VOID, _INT]),
@@ -174,6 +175,11 @@ class Passes:
         low, high = np.empty(3), np.empty(3)
         self.sl_bounds(_at(rows), len(rows), _at(low), _at(high), self.threads)
         return low, high
+
+    def largest_norm(self, rows) -> float:
+        """prepared._largest_norm: max |p| over (N, 3) float64 rows."""
+        rows = _rows(rows, np.float64)
+        return float(np.sqrt(self.sl_largest_norm_squared(_at(rows), len(rows), self.threads)))
 
     def copied_rows(self, view: np.ndarray) -> np.ndarray:
         """A C-contiguous copy of a 2-D view whose rows are contiguous but lie any number of

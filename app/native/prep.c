@@ -34,6 +34,7 @@ every array, C-contiguous, with the sizes named; indices have been validated
 #endif
 #define MAX_THREADS 16
 #define VOLUME_BLOCK 1024 /* faces per partial sum of the signed volume */
+#define STRIP 256 /* faces whose edge products are gathered before their divisions */
 /* Pairs ahead whose faces' normals and corners are fetched while this one is tested: they lie
    scattered through memory, and the crease pass waits on those fetches (measured: 0.29 ->
    0.20 s at 5.2M faces on 2 threads; the same prefetch bought nothing in the normals' pass) */
@@ -87,15 +88,18 @@ static inline int32_t next_corner(int64_t corner) {
     return (int32_t)(corner % 3 == 2 ? corner - 2 : corner + 1);
 }
 
-/* The edge vectors of face f: a = p1 - p0, b = p2 - p0, from (V, 3) rows; c = a x b and
-   its length, summed as np.einsum("ij,ij->i") sums three products: (x^2 + z^2) + y^2. */
-#define EDGES(pos, faces, f)                                                          \
+/* The edge vectors of face f: a = p1 - p0, b = p2 - p0, from (V, 3) rows, and c = a x b;
+   EDGES adds its length, summed as np.einsum("ij,ij->i") sums three products:
+   (x^2 + z^2) + y^2. */
+#define EDGE_PRODUCTS(pos, faces, f)                                                  \
     const double *p0 = pos + 3 * (int64_t)faces[3 * (f)];                             \
     const double *p1 = pos + 3 * (int64_t)faces[3 * (f) + 1];                         \
     const double *p2 = pos + 3 * (int64_t)faces[3 * (f) + 2];                         \
     double ax = p1[0] - p0[0], ay = p1[1] - p0[1], az = p1[2] - p0[2];                \
     double bx = p2[0] - p0[0], by = p2[1] - p0[1], bz = p2[2] - p0[2];                \
-    double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;    \
+    double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx
+#define EDGES(pos, faces, f)                                                          \
+    EDGE_PRODUCTS(pos, faces, f);                                                     \
     double length = sqrt((cx * cx + cz * cz) + cy * cy)
 
 /* ---- corner angles ----------------------------------------------------------------------- */
@@ -190,8 +194,6 @@ typedef struct {
                                         bound[t] .. bound[t + 1] - 1 */
 } sums_t;
 
-#define STRIP 256 /* faces whose edge products are gathered before their divisions */
-
 /* A strip's face lengths, unit normals and corner weights from its edge products (cross c,
    a.a, a.b), face after face with no branch, so that the compiler runs several faces at once
    in vector registers: the same IEEE operations on each, so the same bits (and on a machine
@@ -242,12 +244,7 @@ static void faces_part(void *context, int t, int n) {
         int64_t count = high - strip < STRIP ? high - strip : STRIP;
         for (int64_t i = 0; i < count; i++) {
             int64_t f = strip + i;
-            const double *p0 = c->pos + 3 * (int64_t)c->faces[3 * f];
-            const double *p1 = c->pos + 3 * (int64_t)c->faces[3 * f + 1];
-            const double *p2 = c->pos + 3 * (int64_t)c->faces[3 * f + 2];
-            double ax = p1[0] - p0[0], ay = p1[1] - p0[1], az = p1[2] - p0[2];
-            double bx = p2[0] - p0[0], by = p2[1] - p0[1], bz = p2[2] - p0[2];
-            double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;
+            EDGE_PRODUCTS(c->pos, c->faces, f);
             if (c->center) {
                 volume += (p0[0] - c->center[0]) * cx + (p0[1] - c->center[1]) * cy
                           + (p0[2] - c->center[2]) * cz;
@@ -911,6 +908,36 @@ void sl_bounds(const double *rows, int64_t count, double *low, double *high, int
             if (c.high[t][k] > high[k]) high[k] = c.high[t][k];
         }
     }
+}
+
+typedef struct {
+    const double *rows;
+    int64_t count;
+    double largest[MAX_THREADS];
+} norm_t;
+
+static void norm_part(void *context, int t, int n) {
+    norm_t *c = context;
+    double largest = 0.0;
+    for (int64_t r = part(c->count, t, n); r < part(c->count, t + 1, n); r++) {
+        const double *p = c->rows + 3 * r;
+        double squared = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];  /* (x^2 + y^2) + z^2 */
+        if (squared > largest) largest = squared;
+    }
+    c->largest[t] = largest;
+}
+
+/* The largest x^2 + y^2 + z^2 of (count, 3) finite rows (0 for none), summed as
+   prepared._largest_norm sums it; the maximum is exact, so it is NumPy's. */
+double sl_largest_norm_squared(const double *rows, int64_t count, int threads) {
+    if (threads < 1) threads = 1;
+    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    norm_t c = {rows, count, {0}};
+    in_parallel(threads, norm_part, &c);
+    double largest = 0.0;
+    for (int t = 0; t < threads; t++)
+        if (c.largest[t] > largest) largest = c.largest[t];
+    return largest;
 }
 
 /* ---- the layout's interleaved float32 vertex buffer ----------------------------------------- */

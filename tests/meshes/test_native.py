@@ -421,6 +421,19 @@ def test_bounds(switch):
     np.testing.assert_array_equal(low, positions.min(axis=0))
 
 
+def test_largest_norm(switch):
+    """The bounding-sphere radius: the same largest x^2 + y^2 + z^2, whatever the scales."""
+    from app.prepared import _largest_norm
+
+    rng = np.random.default_rng(6)
+    positions = rng.standard_normal((5000, 3)) * 10.0 ** rng.integers(-150, 150, (5000, 1))
+    results = []
+    for on in (False, True):
+        switch(on)
+        results.append(_largest_norm(positions))
+    assert results[1] == results[0] > 0
+
+
 def test_the_status_says_which_code_prepares(monkeypatch):
     monkeypatch.setattr(kernels, "_LOADED", [None])
     monkeypatch.setenv(library.DISABLE, "0")
