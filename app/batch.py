@@ -151,7 +151,7 @@ def render_job(job: Job, settings: Settings) -> str | None:
     try:
         modes, models = requested_panels(settings.mode, settings.specular_model)
         prepared, frames = render_modes(job.source, modes, settings.size, settings.engine,
-                                        settings.samples, False, models)
+                                        settings.samples, False, models, keep_meshes=False)
         label = frames[0].mode if len(frames) == 1 else "all"
         write_frames(settings.out_dir / f"{job.name}.{label}.png", prepared, frames,
                      settings.engine)

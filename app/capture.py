@@ -46,7 +46,7 @@ def render_main(args) -> int:
     analysis = out.suffix.lower() != ".png"
     path = args.paths[0] if args.paths else None
     prepared, frames = render_modes(path, modes, args.size, args.engine, args.samples,
-                                    analysis, models)
+                                    analysis, models, keep_meshes=False)
     write_frames(out, prepared, frames, args.engine)
     w, h = frames[0].size
     print(f"shadelab: wrote {out} ({w}x{h}, {'; '.join(panel_names(frames))}, "

@@ -7,7 +7,7 @@ front end (capture, viewer, bench) start from a PreparedScene.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -115,6 +115,11 @@ class MeshCache:
                 self.laid_out[key] = (mesh, MeshLayouts(mesh))
         return self._used(self.laid_out, key)
 
+    def let_prepared_go(self) -> None:
+        """The prepared meshes and their layouts let go too (scenes prepared from them keep
+        what they hold): for a command whose scenes are all prepared."""
+        self.laid_out.clear()
+
     def let_sources_go(self) -> None:
         """The files as read and their validated meshes let go; the prepared meshes and their
         layouts stay. For a command that has prepared everything it will draw: the file's
@@ -143,6 +148,25 @@ class PreparedScene:
     def vertex_count(self, mode: str) -> int:
         """Vertices `mode` draws (its layouts are built if they were not yet)."""
         return sum(obj.layout_for(mode).vertex_count for obj in self.objects)
+
+
+def without_arrays(scenes: list[PreparedScene]) -> list[PreparedScene]:
+    """The scenes with each mesh's arrays let go (MeshWithNormals.without_arrays), each mesh
+    once, its layouts told so (the same layout objects, whose GPU buffers stay uploaded).
+    For a capture that has uploaded everything it will draw: only its counts, flags,
+    transforms and materials are read after this
+    (docs/scale.md#host-arrays-let-go-once-uploaded)."""
+    hollow: dict[int, MeshWithNormals] = {}
+
+    def thin(obj: PreparedObject) -> PreparedObject:
+        mesh = hollow.get(id(obj.mesh))
+        if mesh is None:
+            mesh = hollow[id(obj.mesh)] = obj.mesh.without_arrays()
+            obj.layouts.let_arrays_go(mesh)
+        return replace(obj, mesh=mesh)
+
+    return [replace(prepared, objects=tuple(thin(obj) for obj in prepared.objects))
+            for prepared in scenes]
 
 
 def _enclosing_sphere(centers: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, float]:

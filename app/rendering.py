@@ -6,7 +6,7 @@ from __future__ import annotations
 from app.engines import engine
 from app.frame import Frame, assert_finite
 from app.loading import load
-from app.prepared import MeshCache, PreparedScene, prepare_scene
+from app.prepared import MeshCache, PreparedScene, prepare_scene, without_arrays
 from app.render_options import check_reference_size, check_request
 from app.shading import CLASSIC, SPECULAR_MODELS, for_mode
 from app.uniforms import frame_uniforms
@@ -41,17 +41,28 @@ def requested_panels(mode: str | None, specular_model: str | None
 
 
 def render_modes(path, modes: list[str | None], size, engine_name: str, samples: int,
-                 analysis: bool = True, specular_models: list[str | None] = (None,)
-                 ) -> tuple[PreparedScene, list[Frame]]:
+                 analysis: bool = True, specular_models: list[str | None] = (None,),
+                 keep_meshes: bool = True) -> tuple[PreparedScene, list[Frame]]:
     """Load PATH, prepare it and render each mode (None: the scene's own) with each specular
     model (None: the scene's own), models outermost. Analysis frames (float colour, depth,
     ids) are checked finite; analysis=False renders only GL's 8-bit image. `size`, where
-    given, overrides the scene's."""
+    given, overrides the scene's. keep_meshes=False (a caller that only writes the frames):
+    with the GL engine, everything the frames draw is uploaded first and the meshes' arrays
+    let go before the first draw, so that the driver's drawing reuses their memory; the
+    scene returned then has the meshes' counts and flags, not their arrays."""
     cache = MeshCache()  # one command's meshes: loading and preparing share them
     scene = load(path, cache).with_render(size=size and tuple(size))
     scenes = [prepare_scene(scene.with_render(specular_model=model), cache)
               for model in specular_models]
     cache.let_sources_go()  # everything drawn is prepared: the file's arrays are not needed
+    if not keep_meshes and engine_name == "gl":
+        gl = engine(engine_name)
+        for prepared in scenes:
+            for mode in modes:
+                check_request(mode, size, samples, engine_name, None)  # its words, first
+                gl.upload(prepared, mode or prepared.scene.render.mode)
+        cache.let_prepared_go()
+        scenes = without_arrays(scenes)
     frames = []
     for prepared in scenes:
         frames += [render_frame(prepared, mode, engine_name=engine_name, samples=samples,

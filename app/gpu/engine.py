@@ -36,6 +36,12 @@ class GLEngine:
         self._targets[key] = target
         return target
 
+    def upload(self, prepared: PreparedScene, mode: str) -> None:
+        """What drawing `mode` of `prepared` needs, on the GPU now (Renderer.upload)."""
+        if self.renderer.prepared is not prepared:
+            self.renderer.set_scene(prepared)
+        self.renderer.upload(mode)
+
     def draw(self, prepared: PreparedScene, uniforms: FrameUniforms, mode: str,
              samples: int = 0, general: bool = False, analysis: bool = True) -> OffscreenTarget:
         """Draw into the offscreen target for this size (no readback): benchmarks use this."""

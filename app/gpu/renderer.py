@@ -102,6 +102,12 @@ class Renderer:
             self._release_mesh(key)
         self.prepared = prepared
 
+    def upload(self, mode: str) -> None:
+        """The buffers `mode` draws for every object of the current scene, uploaded now
+        (built first where they were not): after this its draws read nothing from the host."""
+        for obj in self.prepared.objects:
+            self._buffers_for(obj.layout_for(mode))
+
     def _buffers_for(self, layout) -> int:
         key = id(layout)
         if key not in self._buffers:

@@ -35,6 +35,14 @@ class MeshLayouts:
     def normals_never_vanish(self) -> bool:
         return normals_never_vanish(self.shared)
 
+    def let_arrays_go(self, mesh: MeshWithNormals) -> None:
+        """Hold `mesh` (self.mesh without_arrays) from now on, and the shared layout too (the
+        same layout objects: their uploaded buffers stay). The provoking layout keeps its
+        own arrays; nothing is built from the mesh after this."""
+        self.mesh = mesh
+        if "shared" in self.__dict__:
+            self.shared.let_arrays_go(mesh)
+
     def built(self) -> list:
         """The layouts built so far."""
         return [self.__dict__[name] for name in ("provoking", "shared") if name in self.__dict__]

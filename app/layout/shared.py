@@ -66,6 +66,13 @@ class SharedLayout(BufferArrays):
         buffer, self._buffer = self.interleaved(), None
         return buffer
 
+    def let_arrays_go(self, mesh: MeshWithNormals) -> None:
+        """Hold `mesh` (this layout's mesh without_arrays) instead of the mesh, and the
+        triangles' placeholder instead of their view of its faces: for a capture whose
+        driver holds the uploaded buffers. The counts and attributes stay what they were."""
+        self._mesh, self._buffer = mesh, None
+        self.indices = np.broadcast_to(np.uint32(np.iinfo(np.uint32).max), self.indices.shape)
+
     @property
     def position(self) -> np.ndarray:
         return self._view("in_position")

@@ -4,7 +4,7 @@ creases split and recentred: what the layout consumes (app/layout/build.py)."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -43,6 +43,22 @@ class MeshWithNormals:
     signed_volume: float = 0.0  # as read (negative: wound inwards); 0 unless closed
     winding_reversed: bool = False  # closed and wound inwards, drawn reversed
     colour_splits: int = 0  # vertices added where one vertex had corners of several colours
+
+    def without_arrays(self) -> MeshWithNormals:
+        """This mesh's counts and flags without the memory of its arrays: positions, normals
+        and colours become read-only NaN placeholders of the same shapes, the faces an index
+        no vertex has, none of them holding memory. Any use of them shows (NaN fails every
+        finite check, the index every gather). For a capture whose driver already holds the
+        buffers it draws (docs/scale.md#host-arrays-let-go-once-uploaded)."""
+        return replace(self, positions=_placeholder(self.positions, np.nan),
+                       normals=_placeholder(self.normals, np.nan),
+                       faces=_placeholder(self.faces, np.iinfo(self.faces.dtype).max),
+                       colors=None if self.colors is None else _placeholder(self.colors, np.nan))
+
+
+def _placeholder(array: np.ndarray, value) -> np.ndarray:
+    """A read-only array of `array`'s shape and type, every element `value`, in no memory."""
+    return np.broadcast_to(np.array(value, dtype=array.dtype), array.shape)
 
 
 def with_normals(mesh: MeshData, normals: str = SceneObject.normals,
