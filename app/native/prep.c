@@ -499,7 +499,7 @@ typedef struct {
     int32_t *valence;  /* corners per vertex (3 face_count < 2^31) */
     uint8_t *several;
     int32_t *start;
-    int64_t split[MAX_THREADS];
+    int64_t split[MAX_THREADS];  /* each thread's count of one-fan vertices */
 } fans_t;
 
 /* How far the crease test's chord from float32 normals can lie from the chord of the float64
@@ -600,7 +600,8 @@ static void chord_part(void *context, int t, int n) {
     }
 }
 
-static void walk_part(void *context, int t, int n) {
+/* Each thread its vertices' corner counts and last corners (scanning every corner). */
+static void count_corners_part(void *context, int t, int n) {
     fans_t *c = context;
     int64_t low = part(c->vertex_count, t, n), high = part(c->vertex_count, t + 1, n);
     for (int64_t v = low; v < high; v++) {
@@ -613,17 +614,23 @@ static void walk_part(void *context, int t, int n) {
         c->valence[v]++;
         c->start[v] = (int32_t)k;  /* the last corner of each vertex */
     }
-    /* The walks in corner order (each vertex at its last corner), not vertex order: a fan's
-       corners lie near the corners of the faces around it, which the faces' order keeps
-       together better than a file's vertex numbering does (measured at 5.2M faces: this
-       pass 249 -> 176-192 ms on one thread, 150 -> 143 ms on two, interleaved). Whether the
-       corners make one fan does not depend on where the walk starts: a corner's successor is
-       a corner of the same vertex, so the walk returns after exactly its corner count only
-       when they are one cycle. */
-    int64_t one_fans = 0;
-    for (int64_t k = 0; k < 3 * c->face_count; k++) {
+}
+
+/* The walks in corner order (each vertex at its last corner), not vertex order: a fan's
+   corners lie near the corners of the faces around it, which the faces' order keeps together
+   better than a file's vertex numbering does (measured at 5.2M faces: this pass 249 ->
+   176-192 ms on one thread, 150 -> 143 ms on two, interleaved). Each thread takes the
+   vertices whose last corner lies in its share of the corners (each vertex has one: every
+   vertex is walked once, and what a walk writes is its vertex's own). Whether the corners
+   make one fan does not depend on where the walk starts: a corner's successor is a corner of
+   the same vertex, so the walk returns after exactly its corner count only when they are one
+   cycle. */
+static void walk_part(void *context, int t, int n) {
+    fans_t *c = context;
+    int64_t corners = 3 * c->face_count, one_fans = 0;
+    for (int64_t k = part(corners, t, n); k < part(corners, t + 1, n); k++) {
         int64_t v = c->faces[k];
-        if (v < low || v >= high || c->start[v] != k) continue;
+        if (c->start[v] != k) continue;
         int64_t corner_count = c->valence[v];
         int one_fan = 0;
         if (corner_count <= c->walk_limit) {
@@ -639,7 +646,7 @@ static void walk_part(void *context, int t, int n) {
         c->several[v] = (uint8_t)!one_fan;
         one_fans += one_fan;
     }
-    c->split[t] = (high - low) - one_fans;
+    c->split[t] = one_fans;
 }
 
 /* Crease fans, up to the general search: the rotation about each vertex across the pairs
@@ -664,8 +671,9 @@ int64_t sl_fans(const double *pos, const int32_t *faces, int64_t face_count,
             in_parallel(threads, rotation_part, &c);
         in_parallel(threads, joined_part, &c);  /* where every corner is paired, all of them */
     }
+    in_parallel(threads, count_corners_part, &c);
     in_parallel(threads, walk_part, &c);
-    return summed(c.split);
+    return vertex_count - summed(c.split);  /* the split: every vertex not one closed fan */
 }
 
 /* ---- the shared layout's vanish check ------------------------------------------------------ */
