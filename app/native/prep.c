@@ -316,10 +316,10 @@ static void split_chunk(sums_t *c, int n) {
    `chunk_normals` and their corner weights into `weights`, 3 * chunk each), then add the
    corners. The sums use the float64 normals; `normals` ((F, 3) rows) keeps them rounded to
    float32, which is all the crease test needs away from its limit (see `joins`): half the
-   memory of a mesh's face normals. With center non-NULL the signed volume's sum (p0 - c) . (a x b) is returned
-   through volume: summed block by block of VOLUME_BLOCK faces into `volumes` (one per
-   block), then the blocks in order, so that it too is the same for any thread count (the
-   chunk is rounded up to whole blocks). */
+   memory of a mesh's face normals. With center non-NULL the signed volume's sum
+   (p0 - c) . (a x b) is returned through volume: summed block by block of VOLUME_BLOCK
+   faces into `volumes` (one per block), then the blocks in order, so that it too is the
+   same for any thread count (the chunk is rounded up to whole blocks). */
 void sl_vertex_sums(const double *pos, const int32_t *faces, int64_t face_count,
                     int64_t vertex_count, int weighting, float *normals,
                     double *chunk_normals, double *sums, double *weights, int64_t chunk,
@@ -687,23 +687,42 @@ typedef struct {
     int32_t safe;  /* cleared by any thread that finds a triangle failing */
 } vanish_t;
 
+/* Whether every triangle of a strip passes, from its corners' normals (component-wise
+   arrays, corner k's x in n[3 k]): no branch, so in vector registers (see strip_units). */
+CLONED static int strip_never_vanish(int64_t count, float margin, float n[9][STRIP]) {
+    int failed = 0;
+    for (int64_t i = 0; i < count; i++) {
+        float s0 = n[0][i] + n[3][i] + n[6][i], s1 = n[1][i] + n[4][i] + n[7][i],
+              s2 = n[2][i] + n[5][i] + n[8][i];
+        float length = sqrtf(s0 * s0 + s1 * s1 + s2 * s2);
+        int pass = 1;
+        for (int k = 0; k < 3; k++) {
+            float dot = n[3 * k][i] * s0 + n[3 * k + 1][i] * s1 + n[3 * k + 2][i] * s2;
+            pass &= dot > margin * length;
+        }
+        failed |= !pass;
+    }
+    return !failed;
+}
+
 static void vanish_part(void *context, int t, int n) {
     vanish_t *c = context;
-    for (int64_t f = part(c->face_count, t, n); f < part(c->face_count, t + 1, n); f++) {
-        if ((f & 4095) == 0 && !__atomic_load_n(&c->safe, __ATOMIC_RELAXED)) return;
-        const float *n0 = c->normal + c->stride * (int64_t)c->indices[3 * f];
-        const float *n1 = c->normal + c->stride * (int64_t)c->indices[3 * f + 1];
-        const float *n2 = c->normal + c->stride * (int64_t)c->indices[3 * f + 2];
-        float s0 = n0[0] + n1[0] + n2[0], s1 = n0[1] + n1[1] + n2[1],
-              s2 = n0[2] + n1[2] + n2[2];
-        float length = sqrtf(s0 * s0 + s1 * s1 + s2 * s2);
-        const float *corner[3] = {n0, n1, n2};
-        for (int k = 0; k < 3; k++) {
-            float dot = corner[k][0] * s0 + corner[k][1] * s1 + corner[k][2] * s2;
-            if (!(dot > c->margin * length)) {
-                __atomic_store_n(&c->safe, 0, __ATOMIC_RELAXED);
-                return;
+    float normals[9][STRIP];
+    int64_t high = part(c->face_count, t + 1, n);
+    for (int64_t strip = part(c->face_count, t, n); strip < high; strip += STRIP) {
+        if (!__atomic_load_n(&c->safe, __ATOMIC_RELAXED)) return;  /* another thread failed */
+        int64_t count = high - strip < STRIP ? high - strip : STRIP;
+        for (int64_t i = 0; i < count; i++)
+            for (int k = 0; k < 3; k++) {
+                int64_t vertex = c->indices[3 * (strip + i) + k];
+                const float *corner = c->normal + c->stride * vertex;
+                normals[3 * k][i] = corner[0];
+                normals[3 * k + 1][i] = corner[1];
+                normals[3 * k + 2][i] = corner[2];
             }
+        if (!strip_never_vanish(count, c->margin, normals)) {
+            __atomic_store_n(&c->safe, 0, __ATOMIC_RELAXED);
+            return;
         }
     }
 }
