@@ -59,7 +59,7 @@ def render_modes(path, modes: list[str | None], size, engine_name: str, samples:
         gl = engine(engine_name)
         for prepared in scenes:
             for mode in modes:
-                check_request(mode, size, samples, engine_name, None)  # its words, first
+                check_request(mode, None, samples, engine_name, None)  # as render_frame will
                 gl.upload(prepared, mode or prepared.scene.render.mode)
         cache.let_prepared_go()
         scenes = without_arrays(scenes)
