@@ -12,6 +12,7 @@ import numpy as np
 
 from app.layout.build import VERTEX_ATTRIBUTES, BufferArrays
 from app.meshes import MeshWithNormals
+from app.meshes.with_normals import placeholder
 from app.native import passes
 
 # An interpolated normal is safe from vanishing where some direction u has u·n >= this for
@@ -71,7 +72,7 @@ class SharedLayout(BufferArrays):
         triangles' placeholder instead of their view of its faces: for a capture whose
         driver holds the uploaded buffers. The counts and attributes stay what they were."""
         self._mesh, self._buffer = mesh, None
-        self.indices = np.broadcast_to(np.uint32(np.iinfo(np.uint32).max), self.indices.shape)
+        self.indices = placeholder(self.indices, np.iinfo(self.indices.dtype).max)
 
     @property
     def position(self) -> np.ndarray:

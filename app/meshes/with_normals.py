@@ -50,13 +50,13 @@ class MeshWithNormals:
         no vertex has, none of them holding memory. Any use of them shows (NaN fails every
         finite check, the index every gather). For a capture whose driver already holds the
         buffers it draws (docs/scale.md#host-arrays-let-go-once-uploaded)."""
-        return replace(self, positions=_placeholder(self.positions, np.nan),
-                       normals=_placeholder(self.normals, np.nan),
-                       faces=_placeholder(self.faces, np.iinfo(self.faces.dtype).max),
-                       colors=None if self.colors is None else _placeholder(self.colors, np.nan))
+        return replace(self, positions=placeholder(self.positions, np.nan),
+                       normals=placeholder(self.normals, np.nan),
+                       faces=placeholder(self.faces, np.iinfo(self.faces.dtype).max),
+                       colors=None if self.colors is None else placeholder(self.colors, np.nan))
 
 
-def _placeholder(array: np.ndarray, value) -> np.ndarray:
+def placeholder(array: np.ndarray, value) -> np.ndarray:
     """A read-only array of `array`'s shape and type, every element `value`, in no memory."""
     return np.broadcast_to(np.array(value, dtype=array.dtype), array.shape)
 

@@ -55,11 +55,15 @@ static void *run_job(void *argument) {
     return NULL;
 }
 
+/* The threads a pass runs on: 1 .. MAX_THREADS. */
+static inline int thread_count(int threads) {
+    return threads < 1 ? 1 : threads > MAX_THREADS ? MAX_THREADS : threads;
+}
+
 /* work(context, t, n) for t = 0..n-1, t = 0 on the calling thread; a thread that cannot be
    started runs on the calling thread afterwards (the same result, later). */
 static void in_parallel(int threads, work_fn work, void *context) {
-    if (threads < 1) threads = 1;
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    threads = thread_count(threads);
     pthread_t handles[MAX_THREADS];
     job_t jobs[MAX_THREADS];
     int started[MAX_THREADS] = {0};
@@ -200,26 +204,11 @@ typedef struct {
    with AVX2, a clone with wider registers). */
 CLONED static void strip_units(int64_t count, int weighting, const double *cx,
                                const double *cy, const double *cz, const double *aa,
-                               const double *ab, double *normal, float *rounded, double *w) {
-    if (weighting == 0) {  /* the corner angles, as normals._corner_angles */
-        for (int64_t i = 0; i < count; i++) {
-            double length = sqrt((cx[i] * cx[i] + cz[i] * cz[i]) + cy[i] * cy[i]);
-            double w0 = corner_angle(length, ab[i]);
-            double w1 = corner_angle(length, aa[i] - ab[i]);
-            double w2 = PI - w0 - w1;
-            w[3 * i] = w0;
-            w[3 * i + 1] = w1;
-            w[3 * i + 2] = w2 >= 0.0 ? w2 : 0.0;  /* np.maximum(x, 0.0); x is never NaN */
-        }
-    } else {
-        for (int64_t i = 0; i < count; i++) {
-            double length = sqrt((cx[i] * cx[i] + cz[i] * cz[i]) + cy[i] * cy[i]);
-            w[3 * i] = w[3 * i + 1] = w[3 * i + 2] = weighting == 1 ? length / 2 : 1.0;
-        }
-    }
+                               const double *ab, double *length, double *normal,
+                               float *rounded, double *w) {
     for (int64_t i = 0; i < count; i++) {
-        double length = sqrt((cx[i] * cx[i] + cz[i] * cz[i]) + cy[i] * cy[i]);
-        double divisor = length > 0 ? length : 1.0;
+        length[i] = sqrt((cx[i] * cx[i] + cz[i] * cz[i]) + cy[i] * cy[i]);
+        double divisor = length[i] > 0 ? length[i] : 1.0;
         double x = cx[i] / divisor, y = cy[i] / divisor, z = cz[i] / divisor;
         normal[3 * i] = x;
         normal[3 * i + 1] = y;
@@ -227,6 +216,19 @@ CLONED static void strip_units(int64_t count, int weighting, const double *cx,
         rounded[3 * i] = (float)x;
         rounded[3 * i + 1] = (float)y;
         rounded[3 * i + 2] = (float)z;
+    }
+    if (weighting == 0) {  /* the corner angles, as normals._corner_angles */
+        for (int64_t i = 0; i < count; i++) {
+            double w0 = corner_angle(length[i], ab[i]);
+            double w1 = corner_angle(length[i], aa[i] - ab[i]);
+            double w2 = PI - w0 - w1;
+            w[3 * i] = w0;
+            w[3 * i + 1] = w1;
+            w[3 * i + 2] = w2 >= 0.0 ? w2 : 0.0;  /* np.maximum(x, 0.0); x is never NaN */
+        }
+    } else {
+        for (int64_t i = 0; i < count; i++)
+            w[3 * i] = w[3 * i + 1] = w[3 * i + 2] = weighting == 1 ? length[i] / 2 : 1.0;
     }
 }
 
@@ -239,7 +241,7 @@ static void faces_part(void *context, int t, int n) {
     int64_t high = c->chunk + VOLUME_BLOCK * part(blocks, t + 1, n);
     if (high > c->chunk + c->size) high = c->chunk + c->size;
     double volume = 0.0;
-    double sx[STRIP], sy[STRIP], sz[STRIP], saa[STRIP], sab[STRIP];
+    double sx[STRIP], sy[STRIP], sz[STRIP], saa[STRIP], sab[STRIP], slength[STRIP];
     for (int64_t strip = low; strip < high; strip += STRIP) {
         int64_t count = high - strip < STRIP ? high - strip : STRIP;
         for (int64_t i = 0; i < count; i++) {
@@ -259,7 +261,7 @@ static void faces_part(void *context, int t, int n) {
             saa[i] = ax * ax + ay * ay + az * az;
             sab[i] = ax * bx + ay * by + az * bz;
         }
-        strip_units(count, c->weighting, sx, sy, sz, saa, sab,
+        strip_units(count, c->weighting, sx, sy, sz, saa, sab, slength,
                     c->chunk_normals + 3 * (strip - c->chunk), c->normals + 3 * strip,
                     c->weights + 3 * (strip - c->chunk));
     }
@@ -326,8 +328,7 @@ void sl_vertex_sums(const double *pos, const int32_t *faces, int64_t face_count,
                     double *volumes, const double *center, double *volume, int threads) {
     sums_t c = {pos, faces, face_count, vertex_count, weighting, normals, chunk_normals, sums,
                 weights, volumes, center, 0, 0};
-    if (threads < 1) threads = 1;
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    threads = thread_count(threads);
     chunk = (chunk + VOLUME_BLOCK - 1) / VOLUME_BLOCK * VOLUME_BLOCK;
     in_parallel(threads, zero_part, &c);
     for (c.chunk = 0; c.chunk < face_count; c.chunk += chunk) {
@@ -453,8 +454,7 @@ static void match_part(void *context, int t, int n) {
 int64_t sl_edge_pairs(const int32_t *faces, int64_t face_count, int64_t vertex_count,
                       int32_t *counts, int64_t *bucket, int32_t *first, int32_t *second,
                       int32_t *successor, int32_t *watertight, int threads) {
-    if (threads < 1) threads = 1;
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
+    threads = thread_count(threads);
     pairs_t c = {faces, face_count, vertex_count, counts, bucket, first, second, successor,
                  {0}, {0}, {0}};
     in_parallel(threads, count_part, &c);
@@ -957,12 +957,10 @@ static void norm_part(void *context, int t, int n) {
 /* The largest x^2 + y^2 + z^2 of (count, 3) finite rows (0 for none), summed as
    prepared._largest_norm sums it; the maximum is exact, so it is NumPy's. */
 double sl_largest_norm_squared(const double *rows, int64_t count, int threads) {
-    if (threads < 1) threads = 1;
-    if (threads > MAX_THREADS) threads = MAX_THREADS;
     norm_t c = {rows, count, {0}};
     in_parallel(threads, norm_part, &c);
     double largest = 0.0;
-    for (int t = 0; t < threads; t++)
+    for (int t = 0; t < MAX_THREADS; t++)  /* unused threads' entries are 0 */
         if (c.largest[t] > largest) largest = c.largest[t];
     return largest;
 }
