@@ -1,7 +1,8 @@
 """Reading an input file a user named: a regular file, within the size limit, read bounded.
 
 Every file shadelab reads on a user's behalf (mesh files, scene files, a glTF's buffers, an
-OBJ's material library) comes through `read_input`, which
+OBJ's material library) comes through `read_input` (or `input_view`, its form for the mesh
+readers that copy what they keep: a big file is mapped, not copied, app/mapped_file.py), which
 
 - expands ``~`` and follows symbolic links; a loop is reported as a loop;
 - refuses anything that is not a regular file once the links are followed (a directory, a
@@ -26,10 +27,12 @@ from pathlib import Path
 
 from app.errors import ShadelabError
 from app.limits import DEFAULT_MAX_INPUT_MB
+from app.mapped_file import leased_mapping, let_go
 from app.paths import os_error_text, shortened, user_path
 
 MAX_INPUT_ENV = "SHADELAB_MAX_INPUT_MB"
 MB = 1 << 20
+MAP_MIN_BYTES = 8 * MB  # input_view maps files from this size: below it the copy is cheap
 OUT_OF_MEMORY = "is too large to load (out of memory)"
 NUL_IN_PATH = "the path contains a NUL character, which no file name can hold"
 _NOT_REGULAR = (
@@ -110,6 +113,40 @@ def regular_file(spec: str | os.PathLike, what: str = "file") -> tuple[Path, os.
 def read_input(spec: str | os.PathLike, what: str = "file", limit: int | None = None) -> bytes:
     """The bytes of the regular file `spec` (see the module docstring); `what` names it in
     messages ("mesh file"); `limit` in bytes defaults to input_limit()."""
+    with _opened(spec, what, limit) as (fd, size, limit):
+        return _read_opened(fd, size, limit, spec)
+
+
+class StillViewed(Exception):
+    """What an input_view block kept still views the mapping (a copy was due)."""
+
+
+@contextlib.contextmanager
+def input_view(spec: str | os.PathLike, what: str = "file", limit: int | None = None):
+    """read_input's checks, then the file's bytes for the block: a read-only mapping of them
+    for a regular file of MAP_MIN_BYTES or more where a read lease is granted
+    (app/mapped_file.py), else read_input's bytes. Either supports len, slicing (to bytes),
+    find, struct.unpack_from and np.frombuffer, and is valid inside the block only: whatever
+    the block keeps must be copied out. Raises StillViewed after a block that kept a view of
+    the mapping (the caller reads the file again with read_input)."""
+    with _opened(spec, what, limit) as (fd, size, limit):
+        mapping = leased_mapping(fd, size) if size >= MAP_MIN_BYTES else None
+        if mapping is None:
+            yield _read_opened(fd, size, limit, spec)
+            return
+        try:
+            yield mapping
+        except BaseException:
+            let_go(fd, mapping)  # its views die with the error (and are never read again)
+            raise
+        if not let_go(fd, mapping):
+            raise StillViewed(spec)
+
+
+@contextlib.contextmanager
+def _opened(spec, what: str, limit: int | None):
+    """(fd, size, limit) of the regular file `spec`, opened read-only and checked again once
+    open (what was opened, not what the name pointed to a moment ago); closed after."""
     limit = input_limit() if limit is None else int(limit)
     path, info = regular_file(spec, what)
     _refuse_large(info.st_size, limit, spec)
@@ -118,17 +155,25 @@ def read_input(spec: str | os.PathLike, what: str = "file", limit: int | None = 
     except OSError as exc:
         raise ShadelabError(f"cannot be read ({os_error_text(exc)})", spec) from None
     try:
-        opened = os.fstat(fd)  # what was opened, not what the name pointed to a moment ago
+        try:
+            opened = os.fstat(fd)
+        except OSError as exc:
+            raise ShadelabError(f"cannot be read ({os_error_text(exc)})", spec) from None
         _refuse_not_regular(opened, what, spec, path)
         _refuse_large(opened.st_size, limit, spec)
+        yield fd, opened.st_size, limit
+    finally:
+        os.close(fd)
+
+
+def _read_opened(fd: int, size: int, limit: int, spec) -> bytes:
+    try:
         with open(fd, "rb", buffering=0, closefd=False) as stream:
-            return _bounded_read(stream, opened.st_size, limit, spec)
+            return _bounded_read(stream, size, limit, spec)
     except MemoryError:
         raise ShadelabError(OUT_OF_MEMORY, spec) from None
     except OSError as exc:
         raise ShadelabError(f"cannot be read ({os_error_text(exc)})", spec) from None
-    finally:
-        os.close(fd)
 
 
 def _missing_text(path: Path, exc: OSError) -> str:

@@ -13,7 +13,7 @@ import importlib.util
 from pathlib import Path
 
 from app.errors import ShadelabError
-from app.inputs import read_input
+from app.inputs import MB, StillViewed, input_view, read_input
 from app.meshes.formats import DRACO, refuse_draco, refuse_unreadable
 from app.meshes.parts import RawMesh
 from app.meshes.trimesh_log import captured_log, useful
@@ -22,8 +22,20 @@ from app.meshes.trimesh_log import captured_log, useful
 def read_mesh_file(spec: str) -> RawMesh:
     """Read any mesh file shadelab supports; every failure is a ShadelabError naming it."""
     path = Path(spec)
-    data = _file_bytes(path, spec)
     kind = path.suffix.lower().lstrip(".")
+    if kind in _MAPPED:
+        try:
+            with input_view(spec, "mesh file") as data:
+                return _read(data, path, kind, spec)
+        except StillViewed:  # (not expected: the readers copy) read again, from a copy
+            pass
+    return _read(read_input(spec, "mesh file"), path, kind, spec)
+
+
+def _read(data, path: Path, kind: str, spec: str) -> RawMesh:
+    """The file's bytes (or a mapping of them, for _MAPPED formats) read as a mesh."""
+    if not data or _blank(data):
+        raise ShadelabError("is empty", spec)
     reader = _READERS.get(kind)
     if reader is None:
         refuse_unreadable(kind, spec, _READERS)
@@ -62,12 +74,11 @@ def _reader_error(exc: Exception, kind: str, spec: str) -> ShadelabError:
     return ShadelabError(f"not a readable {kind.upper()} file: {described(exc, kind)}", spec)
 
 
-def _file_bytes(path: Path, spec: str) -> bytes:
-    # a regular file within the input limit, read bounded (app/inputs.py)
-    data = read_input(spec, "mesh file")
-    if not data or data.isspace():  # (isspace: no stripped copy of a large file)
-        raise ShadelabError("is empty", spec)
-    return data
+def _blank(data) -> bool:
+    """Only white space (isspace: no stripped copy of a large file; a mapping in slices)."""
+    if isinstance(data, bytes):
+        return data.isspace()
+    return all(data[at:at + MB].isspace() for at in range(0, len(data), MB))
 
 
 # --- formats: each reader is imported only when a file of its format is read ---------------
@@ -123,5 +134,8 @@ def _read_scene(data: bytes, path: Path, kind: str) -> RawMesh:
     return read_scene(data, path, kind)
 
 
+# the readers that copy what they keep out of the file's bytes, so may be given a mapping of
+# a big file (app/inputs.py input_view): binary bodies are read there in place
+_MAPPED = {"ply", "stl"}
 _READERS = {"obj": _read_obj, "stl": _read_stl, "off": _read_off, "ply": _read_ply,
             "glb": _read_gltf, "gltf": _read_gltf, "patches": _read_patches}

@@ -16,6 +16,9 @@ from app.meshes.files import read_mesh_file
 from app.meshes.normals import face_geometry
 from tests.cli_util import loaded_from, modules_loaded_by, run_cli
 
+# PLY and STL files are read as bytes or, when big, through a mapping (tests/meshes/conftest.py)
+EITHER_WAY = pytest.mark.usefixtures("read_either_way")
+
 
 def write(tmp_path, name, data):
     path = tmp_path / name
@@ -318,6 +321,7 @@ def cube_rows():
 
 
 @pytest.mark.parametrize("fmt", ["ascii", "binary_little_endian", "binary_big_endian"])
+@EITHER_WAY
 def test_ply_any_layout_and_byte_order_gives_the_same_mesh(tmp_path, fmt):
     halves = [([q[0], q[1], q[2]], 1) for q in CUBE_QUADS[3:]] \
         + [([q[0], q[2], q[3]], 1) for q in CUBE_QUADS[3:]]
@@ -343,6 +347,7 @@ def test_ply_any_layout_and_byte_order_gives_the_same_mesh(tmp_path, fmt):
     [("float", "x"), ("uchar", "flag"), ("float", "y"), ("float", "z")],  # not adjacent
     [("float", "x"), ("double", "y"), ("float", "z")]],  # not of one type
     ids=["xyz", "xyz+normals", "doubles", "zyx", "gap", "mixed types"])
+@EITHER_WAY
 def test_ply_positions_and_normals_whatever_the_record_layout(tmp_path, fmt, props):
     """The vertex columns come out the same whether the reader copies x, y, z as one block
     of records or column by column."""
@@ -361,6 +366,7 @@ def test_ply_positions_and_normals_whatever_the_record_layout(tmp_path, fmt, pro
                                       np.array([column[a] for a in ("nx", "ny", "nz")]).T)
 
 
+@EITHER_WAY
 def test_ply_uniform_triangles_and_mixed_list_lengths(tmp_path):
     rows = [(*v,) for v in CUBE_V]
     props = [("float", "x"), ("float", "y"), ("float", "z")]
@@ -376,6 +382,7 @@ def test_ply_uniform_triangles_and_mixed_list_lengths(tmp_path):
 
 
 @pytest.mark.parametrize("row, claimed", [(0, 2 ** 31 - 1), (3, 2 ** 31 - 1), (5, 40)])
+@EITHER_WAY
 def test_ply_list_length_that_the_file_cannot_hold_is_refused(tmp_path, row, claimed):
     props = [("float", "x"), ("float", "y"), ("float", "z")]
     faces = [([q[0], q[1], q[2]],) for q in CUBE_QUADS]
@@ -389,6 +396,7 @@ def test_ply_list_length_that_the_file_cannot_hold_is_refused(tmp_path, row, cla
         load_mesh(path)
 
 
+@EITHER_WAY
 def test_ply_integer_colour_types_are_scaled_by_their_maximum(tmp_path):
     props = [("float", "x"), ("float", "y"), ("float", "z"), ("ushort", "red"),
              ("ushort", "green"), ("ushort", "blue")]
@@ -399,6 +407,7 @@ def test_ply_integer_colour_types_are_scaled_by_their_maximum(tmp_path):
     np.testing.assert_allclose(part.colors, [[1, 0, 0], [0, 1, 0], [0, 0, 0.2]])
 
 
+@EITHER_WAY
 def test_ply_trailing_bytes_and_unknown_header_lines_are_warnings(tmp_path):
     props = [("float", "x"), ("float", "y"), ("float", "z")]
     data = ply_bytes("binary_little_endian", props, [(0, 0, 0), (1, 0, 0), (0, 1, 0)],
@@ -412,6 +421,7 @@ def test_ply_trailing_bytes_and_unknown_header_lines_are_warnings(tmp_path):
 
 # --- STL ---------------------------------------------------------------------------------------
 
+@EITHER_WAY
 def test_stl_binary_and_ascii_with_solids_and_upper_case_keywords(tmp_path):
     triangles = np.array([[[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1], [2, 0, 1], [0, 2, 1]]],
                          dtype=np.float32)
@@ -429,6 +439,7 @@ def test_stl_binary_and_ascii_with_solids_and_upper_case_keywords(tmp_path):
     np.testing.assert_array_equal(from_binary.faces, from_ascii.faces)
 
 
+@EITHER_WAY
 def test_stl_facet_without_three_vertices_is_refused(tmp_path):
     text = "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nendloop\n" \
            "endfacet\nendsolid x\n"
@@ -440,6 +451,7 @@ def test_stl_facet_without_three_vertices_is_refused(tmp_path):
 
 @pytest.mark.parametrize("kind", ["ply-binary", "ply-ascii", "obj", "stl-binary", "stl-ascii",
                                   "off"])
+@EITHER_WAY
 def test_same_arrays_as_trimesh_on_files_trimesh_writes(tmp_path, kind):
     import trimesh
 

@@ -65,12 +65,13 @@ class Header:
 
 
 def read_ply(data: bytes, label: str) -> RawMesh:
-    """A PLY file as one part; a FormatError names what is wrong."""
+    """A PLY file as one part; a FormatError names what is wrong. `data`: the file's bytes or
+    a read-only mapping of them (app/inputs.py input_view); nothing returned views it."""
     header = read_header(data)
     _check_declared_sizes(header, len(data))
     wanted = {"vertex", "face"}
-    if header.format == "ascii":
-        elements = _ascii_elements(data, header, wanted)
+    if header.format == "ascii":  # text is parsed from bytes (a mapping is copied first)
+        elements = _ascii_elements(bytes(data), header, wanted)
     else:
         elements = _binary_elements(data, header, wanted)
     warnings = elements.pop("_warnings", [])
@@ -105,7 +106,7 @@ def read_ply(data: bytes, label: str) -> RawMesh:
 def read_header(data: bytes) -> Header:
     """The header's format and elements; a FormatError for a malformed one."""
     end = data.find(b"end_header", 0, MAX_HEADER_BYTES)
-    if not (data.startswith(b"ply\n") or data.startswith(b"ply\r")) or end < 0:
+    if data[:4] not in (b"ply\n", b"ply\r") or end < 0:
         raise FormatError("is not a PLY file (no 'ply' ... 'end_header' header)")
     body = end + len(b"end_header")
     while body < len(data) and data[body:body + 1] in (b" ", b"\t"):

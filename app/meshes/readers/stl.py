@@ -25,14 +25,16 @@ _WORDS = {name: packed(name) for name in (b"solid", b"facet", b"vertex", b"endso
 
 
 def read_stl(data: bytes, label: str) -> RawMesh:
-    """An STL file's parts (one per ASCII solid); a FormatError names what is wrong."""
+    """An STL file's parts (one per ASCII solid); a FormatError names what is wrong. `data`:
+    the file's bytes or a read-only mapping of them (app/inputs.py input_view); nothing
+    returned views it."""
     if stl_is_binary(data):
         count = (len(data) - STL_HEADER_BYTES) // STL_FACET_BYTES
         facets = np.frombuffer(data, _FACET, count, STL_HEADER_BYTES)
         positions = facets["corners"].reshape(-1, 3).astype(np.float64)
         mesh = RawMesh([RawPart("", positions, np.arange(len(positions)).reshape(-1, 3))])
-    else:
-        mesh = _read_ascii(data)
+    else:  # text is parsed from bytes (a mapping is copied first)
+        mesh = _read_ascii(bytes(data))
     if sum(len(part.faces) for part in mesh.parts) == 0:
         raise ShadelabError("has no faces (an STL with no facets)", label)
     return mesh
