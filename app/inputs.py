@@ -136,11 +136,24 @@ def input_view(spec: str | os.PathLike, what: str = "file", limit: int | None = 
             return
         try:
             yield mapping
-        except BaseException:
-            let_go(fd, mapping)  # its views die with the error (and are never read again)
+        except BaseException as error:
+            _forget_locals(error)  # the failed parse's views of the mapping: unmapped now
+            let_go(fd, mapping)
             raise
         if not let_go(fd, mapping):
             raise StillViewed(spec)
+
+
+def _forget_locals(error: BaseException) -> None:
+    """Clear the local variables of the finished frames an error (and the errors it was
+    raised from) passed through: nothing reads them again, and they hold its views."""
+    import traceback  # here: only a failed read of a mapped file needs it
+
+    seen = set()
+    while error is not None and id(error) not in seen:
+        seen.add(id(error))
+        traceback.clear_frames(error.__traceback__)
+        error = error.__context__
 
 
 @contextlib.contextmanager

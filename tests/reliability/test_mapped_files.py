@@ -111,14 +111,15 @@ def test_a_file_open_for_writing_elsewhere_is_read_not_mapped(tmp_path, mappings
 
 
 def test_the_lease_is_let_go_after_a_read_and_after_an_error(tmp_path, mappings):
-    """A writer opening the file afterwards is not held: the lease ended with the read."""
+    """A writer opening the file afterwards is not held: the lease ended with the read. The
+    mapping is gone too, after the error as well (the failed parse's frames let it go)."""
     path, _ = grid_ply(tmp_path)
     read_mesh_file(str(path))
     bad = tmp_path / "bad.ply"
     bad.write_bytes(path.read_bytes()[:-7])  # truncated: its faces end beyond the file
     with pytest.raises(ShadelabError, match="bad.ply: not a readable PLY file.*corrupt"):
         read_mesh_file(str(bad))
-    assert len(mappings) == 2 and all(m is not None for m in mappings)
+    assert len(mappings) == 2 and all(m is not None and m.closed for m in mappings)
     for name in (path, bad):
         process = writer(name, "truncate")
         out, _ = process.communicate(timeout=WRITER_SECONDS)
