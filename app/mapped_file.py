@@ -38,7 +38,7 @@ def leased_mapping(fd: int, size: int) -> mmap.mmap | None:
     to be had (nothing is left held then). let_go(fd, mapping) ends both."""
     if not _leases_usable():
         return None
-    import fcntl
+    import fcntl  # POSIX only: imported where a lease is taken (the module loads anywhere)
 
     try:
         fcntl.fcntl(fd, fcntl.F_SETSIG, signal.SIGURG)

@@ -5,26 +5,25 @@ from __future__ import annotations
 
 import pytest
 
+from tests.mappings import recorded_mappings
+
 
 @pytest.fixture(params=["read", "mapped"])
 def read_either_way(request, monkeypatch):
-    import app.inputs as inputs
+    import app.meshes.files as files
 
     mapped = request.param == "mapped"
-    monkeypatch.setattr(inputs, "MAP_MIN_BYTES", 1 if mapped else 1 << 62)
-    made = []
-    real = inputs.leased_mapping
+    made = recorded_mappings(monkeypatch, 1 if mapped else 1 << 62)
+    views = []  # each PLY or STL file read (read_mesh_file opens it with input_view)
+    real_view = files.input_view
 
-    def recorded(fd, size):
-        mapping = real(fd, size)
-        made.append(mapping is not None)
-        return mapping
+    def counted(*args, **kwargs):
+        views.append(args[0])
+        return real_view(*args, **kwargs)
 
-    monkeypatch.setattr(inputs, "leased_mapping", recorded)
+    monkeypatch.setattr(files, "input_view", counted)
     yield
-    if not mapped:
+    if mapped:  # every PLY and STL file the test read was mapped (a lease is granted here)
+        assert len(made) == len(views) and None not in made, (made, views)
+    else:
         assert not made
-        return
-    assert all(made), made  # every PLY and STL file was mapped (a lease is granted here)
-    kind = getattr(request.node, "callspec", None) and request.node.callspec.params.get("kind")
-    assert made or kind in ("obj", "off"), "no file was mapped"

@@ -18,6 +18,7 @@ import app.inputs as inputs
 from app.errors import ShadelabError
 from app.meshes.files import read_mesh_file
 from app.meshes.parts import RawMesh, RawPart
+from tests.mappings import recorded_mappings
 from tests.meshes.test_readers import ply_bytes
 
 WRITER_SECONDS = 20  # a writer that waits on the lease is let through well within this
@@ -25,18 +26,8 @@ WRITER_SECONDS = 20  # a writer that waits on the lease is let through well with
 
 @pytest.fixture
 def mappings(monkeypatch):
-    """Every file is a big one; the list says, for each file read, whether it was mapped."""
-    monkeypatch.setattr(inputs, "MAP_MIN_BYTES", 1)
-    made = []
-    real = inputs.leased_mapping
-
-    def recorded(fd, size):
-        mapping = real(fd, size)
-        made.append(mapping)
-        return mapping
-
-    monkeypatch.setattr(inputs, "leased_mapping", recorded)
-    return made
+    """Every file is a big one; for each file read, its mapping, or None where not mapped."""
+    return recorded_mappings(monkeypatch, 1)
 
 
 def grid_ply(tmp_path, name="grid.ply", n=40):
@@ -123,7 +114,7 @@ def test_the_lease_is_let_go_after_a_read_and_after_an_error(tmp_path, mappings)
     for name in (path, bad):
         process = writer(name, "truncate")
         out, _ = process.communicate(timeout=WRITER_SECONDS)
-        assert float(out) < 0.5 * 10  # not held (the kernel's own wait is 45 s)
+        assert float(out) < 5.0  # not held (a held writer waits for the read, or 45 s)
 
 
 def test_a_reader_that_keeps_a_view_of_the_mapping_gets_the_file_read(tmp_path, mappings,
@@ -133,10 +124,9 @@ def test_a_reader_that_keeps_a_view_of_the_mapping_gets_the_file_read(tmp_path, 
 
     path, _ = grid_ply(tmp_path)
 
-    def viewing(data, path, kind):
-        values = np.frombuffer(data, np.uint8, 9, 0).reshape(3, 3).astype(np.float64)
+    def viewing(data, path, kind):  # its positions a view of the file's first 9 bytes
         return RawMesh([RawPart("", np.frombuffer(data, np.uint8, 9, 0).reshape(3, 3),
-                                np.array([[0, 1, 2]], np.int32))], [str(values.sum())])
+                                np.array([[0, 1, 2]], np.int32))])
 
     monkeypatch.setitem(files._READERS, "ply", viewing)
     raw = read_mesh_file(str(path))
@@ -173,18 +163,15 @@ def test_no_mapping_where_sigurg_is_handled(tmp_path, mappings):
 
 def test_a_big_file_is_mapped_and_small_ones_are_read(tmp_path, monkeypatch):
     """The default threshold: a PLY of MAP_MIN_BYTES is mapped, a smaller one read."""
-    made = []
-    real = inputs.leased_mapping
-    monkeypatch.setattr(inputs, "leased_mapping",
-                        lambda fd, size: made.append(size) or real(fd, size))
+    made = recorded_mappings(monkeypatch)
     small, _ = grid_ply(tmp_path, "small.ply", 8)
     read_mesh_file(str(small))
-    assert made == []
+    assert made == []  # not even tried
     big = tmp_path / "big.ply"
     data = small.read_bytes()
     big.write_bytes(data + bytes(inputs.MAP_MIN_BYTES - len(data)))  # trailing bytes
     raw = read_mesh_file(str(big))
-    assert made == [inputs.MAP_MIN_BYTES]
+    assert len(made) == 1 and made[0] is not None and made[0].closed
     assert any("bytes after the last element are ignored" in w for w in raw.warnings)
 
 
